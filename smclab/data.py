@@ -1,0 +1,150 @@
+"""Reading the thesis' tables from ``data/``.
+
+Every number the thesis prints in a table lives in a plain file under
+``data/``; code and notebooks load it from there instead of retyping it.
+This module reads those files and refuses malformed ones with an error that
+names the file, the row and the column.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import tomllib
+from pathlib import Path
+
+__all__ = ["DataFileError", "data_dir", "read_table", "read_scenarios"]
+
+
+class DataFileError(ValueError):
+    """A file under ``data/`` is missing, malformed or holds a bad value."""
+
+
+def data_dir() -> Path:
+    """Folder holding the thesis' tables.
+
+    ``$SMCLAB_DATA`` if set, else the ``data/`` folder next to the installed
+    (editable) ``smclab`` package.
+    """
+    env = os.environ.get("SMCLAB_DATA")
+    path = Path(env) if env else Path(__file__).resolve().parent.parent / "data"
+    if not path.is_dir():
+        raise DataFileError(
+            f"data folder {path} not found: install smclab editable from its "
+            "repository (pip install -r environment.txt) or set SMCLAB_DATA")
+    return path
+
+
+def _resolve(name: str | os.PathLike) -> Path:
+    path = Path(name)
+    if not path.is_absolute() and not path.exists():
+        path = data_dir() / path
+    if not path.is_file():
+        raise DataFileError(f"{path}: no such data file")
+    return path
+
+
+def read_table(name, *, required, numeric, optional=()):
+    """Read a CSV table and validate its columns and values.
+
+    Parameters
+    ----------
+    name : str or path-like
+        File name inside ``data/`` (or a path).
+    required : sequence of str
+        Columns that must be present.
+    numeric : sequence of str
+        Columns whose non-empty cells must be finite numbers; they are
+        returned as ``float``, empty cells as ``None``.
+    optional : sequence of str
+        Further columns that may be present.
+
+    Returns
+    -------
+    rows : list of dict
+        One dict per data row, with the key ``"_row"`` holding the row's line
+        number in the file (the header is line 1).
+
+    Raises
+    ------
+    DataFileError
+        If the file is missing, has no header, lacks a required column, has an
+        unknown column, a row with the wrong number of cells, an empty
+        required cell, or a non-numeric value in a numeric column.
+    """
+    path = _resolve(name)
+    with path.open(newline="", encoding="utf-8") as fh:
+        reader = csv.reader(fh)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise DataFileError(f"{path}: file is empty, expected a header row") from None
+        missing = [c for c in required if c not in header]
+        if missing:
+            raise DataFileError(
+                f"{path}, row 1: missing column(s) {missing}; found {header}")
+        known = set(required) | set(numeric) | set(optional)
+        unknown = [c for c in header if c not in known]
+        if unknown:
+            raise DataFileError(
+                f"{path}, row 1: unknown column(s) {unknown}; allowed {sorted(known)}")
+        rows = []
+        for line_no, cells in enumerate(reader, start=2):
+            if not any(c.strip() for c in cells):
+                continue
+            if len(cells) != len(header):
+                raise DataFileError(
+                    f"{path}, row {line_no}: {len(cells)} cells, the header has "
+                    f"{len(header)}")
+            row = {"_row": line_no}
+            for col, raw in zip(header, cells):
+                raw = raw.strip()
+                if col in numeric:
+                    row[col] = _number(raw, path, line_no, col)
+                else:
+                    row[col] = raw
+                if col in required and raw == "":
+                    raise DataFileError(
+                        f"{path}, row {line_no}, column {col!r}: empty, a value is required")
+            rows.append(row)
+    return rows
+
+
+def _number(raw, path, line_no, col):
+    if raw == "":
+        return None
+    try:
+        value = float(raw)
+    except ValueError:
+        raise DataFileError(
+            f"{path}, row {line_no}, column {col!r}: {raw!r} is not a number") from None
+    if not math.isfinite(value):
+        raise DataFileError(
+            f"{path}, row {line_no}, column {col!r}: {raw!r} is not a finite number")
+    return value
+
+
+def read_scenarios(name="scenarios.toml") -> dict:
+    """Scenarios stated in the thesis' text (initial states, references, rig).
+
+    Returns
+    -------
+    dict
+        ``{scenario name: {key: value}}`` as written in ``data/scenarios.toml``.
+    """
+    path = _resolve(name)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise DataFileError(f"{path}: {exc}") from None
+
+
+def scenario(name: str, file="scenarios.toml") -> dict:
+    """One scenario of :func:`read_scenarios`, with a clear error if absent."""
+    all_ = read_scenarios(file)
+    if name not in all_:
+        raise DataFileError(f"{_resolve(file)}: no scenario {name!r}; "
+                            f"available: {sorted(all_)}")
+    return dict(all_[name])

@@ -1,0 +1,153 @@
+"""The thesis' gain tables (4.2, 4.3, 4.4, 5.1) as validated gain sets.
+
+Each row of a table becomes a :class:`GainSet` that can build its law::
+
+    gs = smclab.gain_set("5.1", law="FOSMC", setting="simulation")
+    law = gs.make_law(reference=0.22)
+
+The thesis' column names are kept: ``c1..c3`` surface gains, ``k1..k4`` the
+STA gains or ISMC's ``K0``, ``alpha, beta, p, q`` of FTSMC, ``K`` the
+switching gain.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .data import DataFileError, read_table
+from .laws import FOSMC, FTSMC, ISMC, SuperTwisting
+
+__all__ = ["GainSet", "gain_sets", "gain_set", "TABLES"]
+
+TABLES = {"4.2": "table_4_2.csv", "4.3": "table_4_3.csv", "4.4": "table_4_4.csv",
+          "5.1": "table_5_1.csv"}
+
+_COLUMNS = ("c1", "c2", "c3", "k1", "k2", "k3", "k4", "alpha", "beta", "p", "q", "K")
+
+# law -> (columns it needs, how they map onto the law's arguments)
+_LAWS = {
+    "FOSMC": (("c1", "c2", "c3", "K"),
+              lambda v: FOSMC, lambda v: dict(c=(v["c1"], v["c2"], v["c3"]), K=v["K"])),
+    "STA": (("c1", "c2", "c3", "k1", "k2", "k3", "k4"),
+            lambda v: SuperTwisting,
+            lambda v: dict(c=(v["c1"], v["c2"], v["c3"]),
+                           k=(v["k1"], v["k2"], v["k3"], v["k4"]))),
+    "ISMC": (("c1", "c2", "c3", "k1", "k2", "k3", "k4", "K"),
+             lambda v: ISMC,
+             lambda v: dict(c=(v["c1"], v["c2"], v["c3"]),
+                            k0=(v["k1"], v["k2"], v["k3"], v["k4"]), K=v["K"])),
+    "FTSMC": (("c1", "c2", "alpha", "beta", "p", "q", "K"),
+              lambda v: FTSMC,
+              lambda v: dict(c=(v["c1"], v["c2"]), alpha=v["alpha"], beta=v["beta"],
+                             p=v["p"], q=v["q"], K=v["K"])),
+}
+_SETTINGS = ("simulation", "implementation")
+
+
+@dataclass(frozen=True)
+class GainSet:
+    """One row of a gain table.
+
+    Attributes
+    ----------
+    table : str
+        Thesis table, e.g. ``"5.1"``.
+    law : {"FOSMC", "STA", "ISMC", "FTSMC"}
+    setting : {"simulation", "implementation"}
+    values : dict
+        Column name -> value, for the non-empty cells.
+    source : str
+        File and row the values come from.
+    """
+
+    table: str
+    law: str
+    setting: str
+    values: dict
+    source: str
+
+    @property
+    def label(self) -> str:
+        """Short name, e.g. ``"Table 5.1 FOSMC (simulation)"``."""
+        return f"Table {self.table} {self.law} ({self.setting})"
+
+    @property
+    def unused(self) -> tuple:
+        """Columns the table fills but the law's equations have no place for."""
+        needed = _LAWS[self.law][0]
+        return tuple(k for k in self.values if k not in needed)
+
+    def law_arguments(self) -> dict:
+        """Keyword arguments of the law class, from the table's columns."""
+        return _LAWS[self.law][2](self.values)
+
+    def make_law(self, reference=0.0, strict=True, **overrides):
+        """The law with this row's gains (``overrides`` replace arguments).
+
+        Parameters
+        ----------
+        reference : float, callable or Reference
+        strict : bool, default True
+            Passed to the law: with True a non-Hurwitz printed gain set raises.
+        **overrides
+            Law arguments to replace, e.g. ``K=10``.
+        """
+        cls = _LAWS[self.law][1](self.values)
+        kwargs = {**self.law_arguments(), **overrides}
+        return cls(reference=reference, strict=strict, **kwargs)
+
+
+def gain_sets(table=None, law=None, setting=None):
+    """All gain sets, optionally filtered by table, law and setting.
+
+    Raises
+    ------
+    DataFileError
+        If a table file is malformed (see :func:`smclab.data.read_table`).
+    ValueError
+        If a filter names an unknown table, law or setting.
+    """
+    for name, value, allowed in (("table", table, TABLES), ("law", law, _LAWS),
+                                 ("setting", setting, _SETTINGS)):
+        if value is not None and value not in allowed:
+            raise ValueError(f"gain_sets: {name} = {value!r} is not one of {list(allowed)}")
+    out = []
+    for tab, fname in TABLES.items():
+        if table is not None and tab != table:
+            continue
+        for row in read_table(fname, required=("law", "setting"), numeric=_COLUMNS):
+            gs = _gain_set(tab, fname, row)
+            if (law is None or gs.law == law) and (setting is None or gs.setting == setting):
+                out.append(gs)
+    return out
+
+
+def gain_set(table, law=None, setting=None) -> GainSet:
+    """The one gain set matching ``table``, ``law`` and ``setting``.
+
+    Raises
+    ------
+    ValueError
+        If none or several rows match (the message lists the candidates).
+    """
+    found = gain_sets(table, law, setting)
+    if len(found) != 1:
+        options = [f"({g.law!r}, {g.setting!r})" for g in gain_sets(table)]
+        raise ValueError(f"gain_set: table {table!r}, law {law!r}, setting {setting!r} "
+                         f"matches {len(found)} rows; table {table} has {', '.join(options)}")
+    return found[0]
+
+
+def _gain_set(table, fname, row):
+    where = f"{fname}, row {row['_row']}"
+    law, setting = row["law"], row["setting"]
+    if law not in _LAWS:
+        raise DataFileError(f"{where}, column 'law': {law!r} is not one of {list(_LAWS)}")
+    if setting not in _SETTINGS:
+        raise DataFileError(f"{where}, column 'setting': {setting!r} is not one of "
+                            f"{list(_SETTINGS)}")
+    values = {k: row[k] for k in _COLUMNS if row.get(k) is not None}
+    for col in _LAWS[law][0]:
+        if col not in values:
+            raise DataFileError(f"{where}, column {col!r}: empty, but {law} needs it")
+    return GainSet(table, law, setting, values, where)

@@ -1,0 +1,193 @@
+"""Plant parameter sets loaded from ``data/`` into validated dataclasses.
+
+A parameter set is frozen: a robustness study builds a perturbed copy with
+:meth:`ParameterSet.replace` and hands it to the plant, while the controller
+keeps the nominal one. Values may be numpy arrays of shape ``(N,)`` so that a
+batch of N runs can use N different plants in one simulation pass.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field, fields
+from types import SimpleNamespace
+
+import numpy as np
+import sympy as sp
+
+from .data import DataFileError, read_table
+
+__all__ = ["ParameterSet", "BallBeamParams", "PendulumParams", "InertiaWheelParams"]
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """Base class: physical parameters read from a table, plus derived ones.
+
+    Subclasses declare their physical parameters as dataclass fields, name
+    their table in ``_table`` and compute derived quantities in
+    :meth:`_derived`.
+    """
+
+    _table = None          # file in data/ holding the values
+    _derived_names = ()    # names returned by _derived()
+
+    def __post_init__(self):
+        for f in self._physical_fields():
+            value = getattr(self, f.name)
+            arr = np.asarray(value, dtype=float)
+            if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+                raise ValueError(
+                    f"{type(self).__name__}: parameter {f.name!r} = {value!r} must be "
+                    "a finite positive number")
+        for key, value in self._derived(self).items():
+            object.__setattr__(self, key, value)
+
+    @classmethod
+    def _physical_fields(cls):
+        return [f for f in fields(cls) if f.init]
+
+    @staticmethod
+    def _derived(p) -> dict:
+        return {}
+
+    @classmethod
+    def from_table(cls, name=None):
+        """Load the parameters from their table in ``data/``.
+
+        Raises
+        ------
+        DataFileError
+            If a parameter is missing or the table lists an unknown symbol.
+        """
+        name = name or cls._table
+        rows = read_table(name, required=("symbol", "value"), numeric=("value",),
+                          optional=("quantity", "unit", "source"))
+        values = {}
+        for row in rows:
+            sym = row["symbol"]
+            if sym in values:
+                raise DataFileError(f"{name}, row {row['_row']}, column 'symbol': "
+                                    f"{sym!r} appears twice")
+            values[sym] = row["value"]
+        expected = [f.name for f in cls._physical_fields()]
+        missing = [s for s in expected if s not in values]
+        unknown = [s for s in values if s not in expected]
+        if missing or unknown:
+            raise DataFileError(
+                f"{name}: {cls.__name__} needs symbols {expected}; "
+                f"missing {missing}, unknown {unknown}")
+        return cls(**values)
+
+    def replace(self, **changes):
+        """A copy with some physical parameters changed (derived ones follow)."""
+        names = {f.name for f in self._physical_fields()}
+        bad = sorted(set(changes) - names)
+        if bad:
+            raise ValueError(f"{type(self).__name__}.replace: unknown parameter(s) {bad}; "
+                             f"physical parameters are {sorted(names)} (derived ones such "
+                             "as T1 follow from them)")
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self, derived=True) -> dict:
+        """Parameter values by name, the derived ones included by default."""
+        out = {f.name: getattr(self, f.name) for f in self._physical_fields()}
+        if derived:
+            out.update({k: getattr(self, k) for k in self._derived_names})
+        return out
+
+    @classmethod
+    def symbols(cls) -> SimpleNamespace:
+        """Sympy symbols (positive) named like the parameters, derived ones included."""
+        names = [f.name for f in cls._physical_fields()] + list(cls._derived_names)
+        return SimpleNamespace(**{n: sp.Symbol(n, positive=True) for n in names})
+
+    @property
+    def batch_size(self):
+        """``N`` if some parameter is an array of N values, else ``None``."""
+        sizes = {np.size(v) for v in self.as_dict().values() if np.ndim(v) > 0}
+        if len(sizes) > 1:
+            raise ValueError(f"{type(self).__name__}: parameter arrays of different "
+                             f"lengths {sorted(sizes)}")
+        return sizes.pop() if sizes else None
+
+
+@dataclass(frozen=True)
+class BallBeamParams(ParameterSet):
+    """Ball-and-beam parameters of Table 4.1 and the derived T1...T4 of (4.43).
+
+    ``T4 = 7/5`` is ``1 + J_b/(m r_b^2)`` for a solid ball (``J_b = 2/5 m r_b^2``)
+    rolling without slipping, which is where the thesis' constant comes from.
+    """
+
+    _table = "ball_beam_params.csv"
+    _derived_names = ("T1", "T2", "T3", "T4")
+
+    g: float
+    m: float
+    M: float
+    L: float
+    R_m: float
+    J_m: float
+    C_m: float
+    C_g: float
+    d: float
+    J_1: float
+    C_b: float
+    T1: float = field(init=False, repr=False)
+    T2: float = field(init=False, repr=False)
+    T3: float = field(init=False, repr=False)
+    T4: float = field(init=False, repr=False)
+
+    @staticmethod
+    def _derived(p):
+        solid_ball_inertia_ratio = 2 / 5
+        return {
+            "T1": p.R_m * p.J_m * p.L / (p.C_m * p.C_b * p.d) + p.J_1,
+            "T2": p.L / p.d * (p.C_m * p.C_b / p.R_m + p.C_b
+                               + p.R_m * p.J_m / (p.C_m * p.C_g)),
+            "T3": 1 + p.C_m / p.R_m,
+            "T4": 1 + solid_ball_inertia_ratio,
+        }
+
+
+@dataclass(frozen=True)
+class PendulumParams(ParameterSet):
+    """Simple pendulum (3.8): mass, length and gravity (values chosen by smclab)."""
+
+    _table = "pendulum_params.csv"
+
+    g: float
+    m: float
+    l: float  # noqa: E741  (the thesis' symbol)
+
+
+@dataclass(frozen=True)
+class InertiaWheelParams(ParameterSet):
+    """Inertia-wheel pendulum (2.1): illustrative values, not from the thesis.
+
+    Derived: ``d11 = m1 lc1^2 + m2 l1^2 + I1 + I2`` and ``d12 = I2`` (inertia
+    matrix entries) and ``mgl = (m1 lc1 + m2 l1) g`` (gravity torque).
+    """
+
+    _table = "inertia_wheel_params.csv"
+    _derived_names = ("d11", "d12", "mgl")
+
+    g: float
+    m_1: float
+    l_1: float
+    l_c1: float
+    I_1: float
+    m_2: float
+    I_2: float
+    d11: float = field(init=False, repr=False)
+    d12: float = field(init=False, repr=False)
+    mgl: float = field(init=False, repr=False)
+
+    @staticmethod
+    def _derived(p):
+        return {
+            "d11": p.m_1 * p.l_c1 ** 2 + p.m_2 * p.l_1 ** 2 + p.I_1 + p.I_2,
+            "d12": p.I_2,
+            "mgl": (p.m_1 * p.l_c1 + p.m_2 * p.l_1) * p.g,
+        }
