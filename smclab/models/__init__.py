@@ -1,0 +1,10 @@
+"""Plant models: one file per plant, all sharing :class:`~smclab.models.base.Model`."""
+
+from .ball_beam import BallBeam
+from .base import Constraint, Model, SymbolicModel
+from .inertia_wheel import InertiaWheelPendulum
+from .integrator import Integrator
+from .pendulum import Pendulum
+
+__all__ = ["Model", "Constraint", "SymbolicModel", "BallBeam", "Pendulum",
+           "InertiaWheelPendulum", "Integrator"]

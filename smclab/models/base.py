@@ -1,0 +1,227 @@
+"""What every plant model provides.
+
+A model writes its vector field once, in :meth:`Model.vector_field`, with
+plain arithmetic and the functions of a namespace ``ns``. Evaluated with
+numpy it is the simulator's right-hand side, for one run (``x`` of shape
+``(n,)``) or a batch (``(n, N)``); evaluated with sympy symbols it is the
+symbolic model that :mod:`smclab.normal_form` differentiates. One source,
+so the two cannot drift apart.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["Model", "Constraint", "SymbolicModel"]
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """A condition the state must satisfy for the model to be valid.
+
+    Attributes
+    ----------
+    name : str
+        What the condition means, e.g. ``"ball on the beam"``.
+    rule : str
+        The condition written out, e.g. ``"0 <= r <= L = 0.4 m"``.
+    label, unit : str
+        Name and unit of the quantity checked, used in messages.
+    quantity : callable
+        ``quantity(x) -> array``: the checked quantity.
+    holds : callable
+        ``holds(value) -> bool array``: whether the condition holds.
+    """
+
+    name: str
+    rule: str
+    label: str
+    unit: str
+    quantity: object
+    holds: object
+
+    def message(self, value) -> str:
+        return (f"{self.name} violated: {self.label} = {float(value):.10g} {self.unit} "
+                f"(needs {self.rule})")
+
+
+@dataclass(frozen=True)
+class SymbolicModel:
+    """A control-affine model ``x' = f(x) + g(x) u, y = h(x)`` in sympy.
+
+    Attributes
+    ----------
+    x : tuple of sympy.Symbol
+        State symbols.
+    u : sympy.Symbol
+        Input symbol.
+    f, g : sympy.Matrix
+        Drift and input vector fields (column vectors).
+    h : sympy.Expr
+        Output.
+    params : dict
+        Parameter symbol -> nominal numeric value.
+    """
+
+    x: tuple
+    u: sp.Symbol
+    f: sp.Matrix
+    g: sp.Matrix
+    h: sp.Expr
+    params: dict
+
+    @property
+    def rhs(self) -> sp.Matrix:
+        """``f(x) + g(x) u``."""
+        return self.f + self.g * self.u
+
+
+class Model:
+    """Base class of the plant models.
+
+    Subclasses set ``state_names``, ``state_units``, ``input_name`` and
+    ``params_class``, and implement :meth:`vector_field` and :meth:`output`.
+
+    Parameters
+    ----------
+    params : ParameterSet, optional
+        Physical parameters; default: the model's table in ``data/``.
+    """
+
+    state_names: tuple = ()
+    state_units: tuple = ()
+    input_name = "u"
+    output_name = "y"
+    params_class = None
+
+    def __init__(self, params=None):
+        if params is None:
+            params = self.params_class.from_table()
+        elif not isinstance(params, self.params_class):
+            raise TypeError(f"{type(self).__name__}: params must be a "
+                            f"{self.params_class.__name__}, got {type(params).__name__}")
+        self._params = params
+
+    @property
+    def params(self):
+        """The model's parameters (read-only: build a new model to change them)."""
+        return self._params
+
+    # -- the model, written once -------------------------------------------------
+    def vector_field(self, x, u, p, ns):
+        """``x' = F(x, u)`` as a tuple, using parameters ``p`` and functions ``ns``."""
+        raise NotImplementedError
+
+    def output(self, x, p=None, ns=np):
+        """The output ``y = h(x)`` whose canonical form the laws act on."""
+        raise NotImplementedError
+
+    @cached_property
+    def constraints(self) -> tuple:
+        """Conditions on the state outside which the model is not valid."""
+        return ()
+
+    def in_domain(self, x):
+        """Whether each state satisfies every constraint (bool, or bool array)."""
+        ok = True
+        for c in self.constraints:
+            ok = ok & c.holds(c.quantity(x))
+        return ok
+
+    # -- numeric -----------------------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        return len(self.state_names)
+
+    def rhs(self, t, x, u, out=None):
+        """The state derivative, same shape as ``x`` (``(n,)`` or ``(n, N)``).
+
+        Parameters
+        ----------
+        t : float
+            Time (unused by time-invariant models).
+        x : ndarray
+            State(s), shape ``(n,)`` or ``(n, N)``.
+        u : float or ndarray
+            Input(s), scalar or shape ``(N,)``.
+        out : ndarray, optional
+            Array of the shape of ``x`` to write into.
+        """
+        values = self.vector_field(x, u, self._params, np)
+        if out is None:
+            out = np.empty_like(x)
+        for i, v in enumerate(values):
+            out[i] = v
+        return out
+
+    def domain_violations(self, x):
+        """Constraints violated by state(s) ``x``.
+
+        Returns
+        -------
+        list of (Constraint, bool ndarray, ndarray)
+            For each constraint: where it fails and the checked quantity.
+        """
+        found = []
+        for c in self.constraints:
+            value = c.quantity(x)
+            bad = ~c.holds(value)
+            if np.any(bad):
+                found.append((c, bad, value))
+        return found
+
+    # -- symbolic ----------------------------------------------------------------
+    @property
+    def structure(self):
+        """What the equations depend on besides parameter values (a hashable key).
+
+        Models with equal keys share one symbolic derivation.
+        """
+        return (type(self),)
+
+    @cached_property
+    def symbolic(self) -> SymbolicModel:
+        """The model in sympy, with parameters as symbols (see :class:`SymbolicModel`)."""
+        x = sp.symbols(f"x1:{self.n_states + 1}", real=True)
+        u = sp.Symbol(self.input_name, real=True)
+        p_sym = self.params_class.symbols()
+        F = sp.Matrix(self.vector_field(x, u, p_sym, sp))
+        g = F.diff(u)
+        if g.diff(u) != sp.zeros(*g.shape):
+            raise ValueError(f"{type(self).__name__} is not affine in its input")
+        f = sp.simplify(F - g * u)
+        params = {getattr(p_sym, k): v for k, v in self.params.as_dict().items()
+                  if np.ndim(v) == 0}
+        return SymbolicModel(x=tuple(x), u=u, f=f, g=g,
+                             h=sp.sympify(self.output(x, p_sym, sp)), params=params)
+
+    @cached_property
+    def normal_form(self):
+        """Input-output canonical form of this model for its output (cached)."""
+        from ..normal_form import NormalForm
+        return NormalForm(self)
+
+    # -- python-control ----------------------------------------------------------
+    def to_nlsys(self, name=None, **kwargs):
+        """The model as a :func:`control.nlsys` (input u, output y, states x).
+
+        Extra keyword arguments go to :func:`control.nlsys`.
+        """
+        import control
+
+        def updfcn(t, x, u, params):
+            return self.rhs(t, np.asarray(x, dtype=float), np.asarray(u).reshape(-1)[0])
+
+        def outfcn(t, x, u, params):
+            return np.atleast_1d(self.output(np.asarray(x, dtype=float), self.params))
+
+        return control.nlsys(updfcn, outfcn, states=list(self.state_names),
+                             inputs=[self.input_name], outputs=[self.output_name],
+                             name=name or type(self).__name__, **kwargs)
+
+    def __repr__(self):
+        return f"{type(self).__name__}(params={self.params!r})"
