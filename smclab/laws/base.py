@@ -1,0 +1,197 @@
+"""What the sliding-mode laws share.
+
+Every law acts on the canonical form (5.3) of a plant of relative degree n,
+
+    xi_1' = xi_2, ..., xi_n' = phi(x) + gamma(x) (rho + Delta),
+
+through the tracking errors ``e_i = xi_i - r_d^(i-1)`` and knows nothing else
+about the plant. A law is called at the controller's sample instants with
+``(t, xi, phi, gamma)`` and returns the input, the sliding variable and the
+derivatives of its internal states, which :meth:`Law.step` integrates over
+one sample period (forward Euler, as a digital controller does).
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from ..reference import as_reference
+
+__all__ = ["Law", "check_gains", "hurwitz_roots"]
+
+
+def check_gains(law, name, values, *, length=None, rule="positive"):
+    """Validate a gain (or tuple of gains) and return it as a float array.
+
+    Parameters
+    ----------
+    law : str
+        Law name for the message.
+    name : str
+        Gain name for the message, e.g. ``"c"``.
+    values : float or sequence of float
+    length : int, optional
+        Required number of entries.
+    rule : {"positive", "nonnegative", "finite"}
+
+    Raises
+    ------
+    ValueError
+        Naming the law, the gain, the value and the rule broken.
+    """
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    if arr.ndim != 1:
+        raise ValueError(f"{law}: {name} = {values!r} must be a number or a 1-D sequence")
+    if length is not None and arr.size != length:
+        raise ValueError(f"{law}: {name} = {tuple(values)!r} must have {length} entries, "
+                         f"has {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{law}: {name} = {values!r} must be finite")
+    if rule == "positive" and np.any(arr <= 0):
+        i = int(np.argmax(arr <= 0))
+        raise ValueError(f"{law}: {name}[{i}] = {arr[i]:g} must be positive "
+                         f"({name} = {_fmt(arr)})" if arr.size > 1 else
+                         f"{law}: {name} = {arr[0]:g} must be positive")
+    if rule == "nonnegative" and np.any(arr < 0):
+        i = int(np.argmax(arr < 0))
+        raise ValueError(f"{law}: {name}[{i}] = {arr[i]:g} must be >= 0 ({name} = {_fmt(arr)})")
+    return arr
+
+
+def hurwitz_roots(coeffs):
+    """Roots of a polynomial (highest power first) and whether all have Re < 0.
+
+    Uses python-control, so a notebook can show the same poles with its tools.
+    """
+    import control
+
+    coeffs = np.asarray(coeffs, dtype=float)
+    if coeffs.size == 1:
+        return np.array([], dtype=complex), True
+    roots = np.sort_complex(np.asarray(control.tf([1.0], coeffs).poles(), dtype=complex))
+    return roots, bool(np.all(roots.real < 0))
+
+
+def poly_string(coeffs, var="s"):
+    """``s^3 + 24 s^2 + 48 s + 80`` from ``[1, 24, 48, 80]``."""
+    n = len(coeffs) - 1
+    terms = []
+    for i, a in enumerate(coeffs):
+        power = n - i
+        mono = "" if power == 0 else var if power == 1 else f"{var}^{power}"
+        coef = f"{a:g}"
+        terms.append(mono if (coef == "1" and mono) else f"{coef} {mono}".strip())
+    return " + ".join(terms).replace("+ -", "- ")
+
+
+def _fmt(arr):
+    return "(" + ", ".join(f"{v:g}" for v in arr) + ")"
+
+
+class Law:
+    """Base class of the control laws.
+
+    Parameters
+    ----------
+    reference : float, callable or Reference, default 0
+        The reference ``r_d(t)`` for the output.
+    strict : bool, default True
+        Refuse gains whose nominal closed loop is not Hurwitz. With
+        ``strict=False`` such gains are accepted (and :attr:`is_hurwitz` is
+        False), so that a printed gain set can be simulated to show what it
+        does.
+    """
+
+    name = "law"
+    state_names: tuple = ()
+
+    def __init__(self, reference=0.0, strict=True):
+        self.reference = as_reference(reference)
+        self.strict = bool(strict)
+        self.state = {}
+
+    # -- to be provided by each law ----------------------------------------------
+    @property
+    def order(self) -> int:
+        """Relative degree of the plant the gains are written for."""
+        raise NotImplementedError
+
+    def polynomial(self):
+        """Characteristic polynomial (highest power first) of the nominal closed loop."""
+        raise NotImplementedError
+
+    def initial_state(self, e):
+        """Internal states at the first sample, from the tracking errors ``e``."""
+        return {}
+
+    def evaluate(self, e, phi, gamma, r_n):
+        """``(u, sigma, state derivatives)`` from errors and canonical-form terms."""
+        raise NotImplementedError
+
+    def gains(self) -> dict:
+        """The law's gains by name (for tables and JSON results)."""
+        raise NotImplementedError
+
+    # -- shared machinery --------------------------------------------------------
+    def poles(self):
+        """Roots of :meth:`polynomial` (python-control), sorted."""
+        return hurwitz_roots(self.polynomial())[0]
+
+    @property
+    def is_hurwitz(self) -> bool:
+        """Whether all roots of :meth:`polynomial` have negative real part."""
+        return hurwitz_roots(self.polynomial())[1]
+
+    def _check_hurwitz(self, what):
+        roots, ok = hurwitz_roots(self.polynomial())
+        if not ok and self.strict:
+            raise ValueError(
+                f"{self.name}: {what} gives the characteristic polynomial "
+                f"{poly_string(self.polynomial())} with roots "
+                f"{', '.join(f'{r:.4g}' for r in roots)}; not all have negative real part "
+                "(not Hurwitz). Pass strict=False to simulate it anyway.")
+
+    def check_model(self, normal_form):
+        """Raise if the plant's relative degree is not the one the gains are for."""
+        r = normal_form.relative_degree
+        if r != self.order:
+            raise ValueError(
+                f"{self.name} with these gains is written for relative degree "
+                f"{self.order}, but the output of {type(normal_form.model).__name__} has "
+                f"relative degree {r}")
+
+    def errors(self, t, xi):
+        """Tracking errors ``e_i = xi_i - r_d^(i-1)`` and the feed-forward ``r_d^(n)``."""
+        n = self.order
+        r = self.reference.derivatives(t, n)
+        ref = np.asarray(r[:n], dtype=float).reshape((n,) + (1,) * (np.ndim(xi) - 1))
+        return xi - ref, r[n]
+
+    def reset(self, t, xi):
+        """Initialise the internal states from the first sample of ``xi``."""
+        e, _ = self.errors(t, xi)
+        self.state = {k: np.array(v, dtype=float) for k, v in self.initial_state(e).items()}
+
+    def __call__(self, t, xi, phi, gamma):
+        """``(u, sigma, derivatives of the internal states)`` at one sample."""
+        e, r_n = self.errors(t, xi)
+        return self.evaluate(e, phi, gamma, r_n)
+
+    def step(self, t, xi, phi, gamma, Ts):
+        """Output at ``t`` and internal states advanced to ``t + Ts``."""
+        u, sigma, rates = self(t, xi, phi, gamma)
+        for k, rate in rates.items():
+            self.state[k] = self.state[k] + Ts * rate
+        return u, sigma
+
+    def __repr__(self):
+        gains = ", ".join(f"{k}={_repr_gain(v)}" for k, v in self.gains().items())
+        return f"{type(self).__name__}({gains}, reference={self.reference!r})"
+
+
+def _repr_gain(v):
+    if isinstance(v, numbers.Number):
+        return f"{v:g}"
+    return _fmt(np.atleast_1d(v))

@@ -1,0 +1,62 @@
+"""First-order sliding-mode control, (5.37)-(5.43)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Law, check_gains
+from .common import surface
+
+__all__ = ["FOSMC"]
+
+
+class FOSMC(Law):
+    r"""First-order SMC on the surface (5.43).
+
+    .. math::
+        \sigma = c_1 e_1 + \dots + c_{n-1} e_{n-1} + e_n, \qquad
+        \rho = \frac{1}{\gamma}\left(-\sum_i c_i e_{i+1} - \varphi + r_d^{(n)}
+               - K\,\mathrm{sign}(\sigma)\right)
+
+    so that :math:`\dot\sigma = -K\,\mathrm{sign}\,\sigma + \gamma\Delta`.
+
+    Parameters
+    ----------
+    c : sequence of float
+        Surface gains ``(c1, ..., c_(n-1))``; the sliding dynamics
+        ``s^(n-1) + c_(n-1) s^(n-2) + ... + c1`` must be Hurwitz.
+    K : float
+        Switching gain, positive; sliding needs ``K > max |gamma Delta|`` (5.14).
+    reference, strict
+        See :class:`~smclab.laws.base.Law`.
+
+    Notes
+    -----
+    The thesis prints (5.40) with ``- K sign(sigma)`` outside the factor
+    ``1/h_s``. The ball-and-beam's ``h_s = gamma`` is negative, so that law
+    pushes ``sigma`` away from zero; here the switching term is inside, as
+    (5.10)-(5.11) require.
+    """
+
+    name = "FOSMC"
+
+    def __init__(self, c, K, reference=0.0, strict=True):
+        super().__init__(reference, strict)
+        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        self.K = float(check_gains(self.name, "K", K, length=1)[0])
+        self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
+
+    @property
+    def order(self):
+        return self.c.size + 1
+
+    def polynomial(self):
+        return np.r_[1.0, self.c[::-1]]
+
+    def gains(self):
+        return {"c": self.c, "K": self.K}
+
+    def evaluate(self, e, phi, gamma, r_n):
+        sigma, known = surface(self.c, e)
+        u = (-known - phi + r_n - self.K * np.sign(sigma)) / gamma
+        return u, sigma, {}

@@ -1,0 +1,99 @@
+"""Fast terminal sliding-mode control, (3.38)-(3.39), (5.28)-(5.31), (5.49)."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from .base import Law, check_gains
+from .common import surface
+
+__all__ = ["FTSMC"]
+
+
+class FTSMC(Law):
+    r"""Fast terminal SMC on the surface (5.28).
+
+    .. math::
+        S &= c_1 e_1 + \dots + c_{n-2} e_{n-2} + e_{n-1}, \qquad
+        \sigma = \dot S + \alpha S + \beta S^{p/q}, \\
+        \rho &= \frac{1}{\gamma}\Big(-\varphi + r_d^{(n)} - \sum_{i=1}^{n-2} c_i e_{i+2}
+               - \alpha\dot S - \beta\frac{p}{q}|S|^{p/q-1}\dot S
+               - K\,\mathrm{sign}\,\sigma\Big)
+
+    (5.49) for general n, giving :math:`\dot\sigma = -K\,\mathrm{sign}\,\sigma +
+    \gamma\Delta`. On ``sigma = 0``, ``S' = -alpha S - beta S^(p/q)`` reaches
+    ``S = 0`` in finite time, faster than the linear surface far from it.
+    ``S^(p/q)`` with odd p, q is the real root, ``sign(S) |S|^(p/q)``.
+
+    Parameters
+    ----------
+    c : sequence of float
+        ``(c1, ..., c_(n-2))``; ``s^(n-2) + c_(n-2) s^(n-3) + ... + c1`` (the
+        dynamics on ``S = 0``) must be Hurwitz. For the ball and beam, ``(c1, c2)``.
+    alpha, beta : float
+        Positive.
+    p, q : int
+        Odd positive integers with ``p < q``.
+    K : float
+        Switching gain, positive.
+    s_floor : float, default 1e-6
+        The singularity. The derivative of ``S^(p/q)`` is
+        ``(p/q) |S|^(p/q - 1) S'``, unbounded as ``S -> 0`` with ``S' != 0``
+        (and even on the surface when ``q > 2p``). The law uses
+        ``max(|S|, s_floor)`` in that factor, which bounds it by
+        ``(p/q) s_floor^(p/q-1) |S'|``; the surface itself is not changed.
+
+    Notes
+    -----
+    Table 5.1 lists a third surface gain C3 for FTSMC; (5.49) has no place
+    for it (``S = c1 (xi1 - r_d) + c2 xi2 + xi3``), so it is not used.
+    """
+
+    name = "FTSMC"
+
+    def __init__(self, c, alpha, beta, p, q, K, reference=0.0, strict=True, s_floor=1e-6):
+        super().__init__(reference, strict)
+        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        self.alpha = float(check_gains(self.name, "alpha", alpha, length=1)[0])
+        self.beta = float(check_gains(self.name, "beta", beta, length=1)[0])
+        self.K = float(check_gains(self.name, "K", K, length=1)[0])
+        p, q = (_odd_positive(self.name, name, v) for name, v in (("p", p), ("q", q)))
+        if p >= q:
+            raise ValueError(f"{self.name}: p = {p} must be smaller than q = {q} "
+                             "(p, q odd positive integers with p < q)")
+        self.p, self.q = p, q
+        self.s_floor = float(check_gains(self.name, "s_floor", s_floor, length=1)[0])
+        self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
+
+    @property
+    def order(self):
+        return self.c.size + 2
+
+    def polynomial(self):
+        return np.r_[1.0, self.c[::-1]]
+
+    def gains(self):
+        return {"c": self.c, "alpha": self.alpha, "beta": self.beta, "p": self.p,
+                "q": self.q, "K": self.K}
+
+    def evaluate(self, e, phi, gamma, r_n):
+        S = surface(self.c, e[:-1])[0]
+        S_dot, known = surface(self.c, e[1:])    # known = c_1 e_3 + ... + c_(n-2) e_n
+        ratio = self.p / self.q
+        mag = np.abs(S)
+        sigma = S_dot + self.alpha * S + self.beta * np.sign(S) * mag ** ratio
+        terminal = self.beta * ratio * np.maximum(mag, self.s_floor) ** (ratio - 1) * S_dot
+        u = (-phi + r_n - known - self.alpha * S_dot - terminal
+             - self.K * np.sign(sigma)) / gamma
+        return u, sigma, {}
+
+
+def _odd_positive(law, name, value):
+    """``value`` as an int if it is an odd positive integer (5.0 is accepted as 5)."""
+    whole = isinstance(value, numbers.Real) and float(value).is_integer()
+    if not whole or value <= 0 or int(value) % 2 == 0:
+        raise ValueError(f"{law}: {name} = {value!r} must be an odd positive integer "
+                         "(p, q odd positive integers with p < q)")
+    return int(value)

@@ -1,0 +1,73 @@
+"""Integral sliding-mode control, (4.29)-(4.34), (4.49)-(4.54), (5.22)-(5.27)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import check_gains
+from .common import surface
+from .linear import PolePlacement, place_gains
+
+__all__ = ["ISMC"]
+
+
+class ISMC(PolePlacement):
+    r"""Integral SMC: nominal input by pole placement plus an integral manifold.
+
+    .. math::
+        \rho_0 &= -K_0^T e, \qquad \sigma = \sigma_0(e) + z,
+        \quad \sigma_0 = c_1 e_1 + \dots + c_{n-1} e_{n-1} + e_n, \\
+        \dot z &= -\Big(\sum_{i=1}^{n-1} c_i e_{i+1} + \rho_0\Big), \qquad
+        z(0) = -\sigma_0(e(0)), \\
+        \rho &= \rho_0 + \frac{1}{\gamma}\left(-\varphi - (\gamma - 1)\rho_0
+               + r_d^{(n)} - K\,\mathrm{sign}\,\sigma\right)
+
+    (4.31)-(4.34). Then :math:`\sigma(0) = 0` and
+    :math:`\dot\sigma = -K\,\mathrm{sign}\,\sigma + \gamma\Delta`: the loop
+    slides from the first instant and, on the manifold, behaves as the
+    nominal chain ``e_n' = rho_0`` with poles set by ``k0``.
+
+    Parameters
+    ----------
+    c : sequence of float
+        Gains of ``sigma_0``, ``(c1, ..., c_(n-1))``. They shape the manifold
+        but not the closed loop, so they need not be Hurwitz.
+    k0 : sequence of float
+        ``(k1, ..., kn)`` of ``rho_0``; ``s^n + kn s^(n-1) + ... + k1`` must be
+        Hurwitz unless ``strict=False``.
+    K : float
+        Switching gain, ``K > max |gamma Delta|`` (4.40).
+
+    Notes
+    -----
+    (4.51) and (5.47) print ``z' = -c1 xi2 + c2 xi3 + c3 xi4 - phi - gamma rho0``,
+    which differs from (4.31)/(5.25) in the signs of the c2, c3 terms and in
+    two extra terms; with the control (4.52) it does not keep ``sigma`` at zero.
+    This class uses (4.31).
+    """
+
+    name = "ISMC"
+    state_names = ("z",)
+
+    def __init__(self, c, k0, K, reference=0.0, strict=True):
+        super().__init__(k0, reference, strict)
+        self.c = check_gains(self.name, "c", c, length=self.order - 1, rule="finite")
+        self.K = float(check_gains(self.name, "K", K, length=1)[0])
+
+    @classmethod
+    def from_poles(cls, c, poles, K, reference=0.0, method="place"):
+        """ISMC whose nominal closed loop has ``poles`` (see :func:`place_gains`)."""
+        return cls(c, place_gains(poles, method), K, reference=reference)
+
+    def gains(self):
+        return {"c": self.c, "k0": self.k0, "K": self.K}
+
+    def initial_state(self, e):
+        return {"z": -surface(self.c, e)[0]}
+
+    def evaluate(self, e, phi, gamma, r_n):
+        sigma0, known = surface(self.c, e)
+        rho0 = -self.k0 @ e
+        sigma = sigma0 + self.state["z"]
+        u = rho0 + (-phi - (gamma - 1) * rho0 + r_n - self.K * np.sign(sigma)) / gamma
+        return u, sigma, {"z": -(known + rho0)}

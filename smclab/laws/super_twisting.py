@@ -1,0 +1,147 @@
+"""Super-twisting (5.20)-(5.21), (3.17)-(3.18) and smooth super-twisting (3.19)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Law, check_gains
+from .common import surface
+
+__all__ = ["SuperTwisting", "SmoothSuperTwisting"]
+
+
+class SuperTwisting(Law):
+    r"""Super-twisting on the surface (5.44), in the general form (5.20).
+
+    With :math:`\Psi = \sum_i c_i e_{i+1} + \varphi - r_d^{(n)}` the law is
+    :math:`\rho = (\rho_1 - \Psi)/\gamma`, so that :math:`\dot\sigma = \rho_1 +
+    \gamma\Delta`, and
+
+    .. math::
+        \rho_1 = -k_1 |\sigma|^{1/2}\mathrm{sign}\,\sigma - k_2\sigma + \omega, \qquad
+        \dot\omega = -k_3\,\mathrm{sign}\,\sigma - k_4\sigma .
+
+    ``k2 = k4 = 0`` gives the reduced form (5.21).
+
+    Parameters
+    ----------
+    c : sequence of float
+        Surface gains, Hurwitz as for :class:`~smclab.laws.fosmc.FOSMC`.
+    k : (k1, k2, k3, k4)
+        ``k1, k3 > 0``; ``k2, k4 >= 0``. For a perturbation of the sliding
+        dynamics with ``|d/dt (gamma Delta)| <= L`` a classical sufficient
+        choice (Levant 1998) is ``k3 = 1.1 L``, ``k1 = 1.5 sqrt(L)``.
+    omega0 : float, default 0
+        Initial value of the integral state ``omega``.
+
+    Notes
+    -----
+    The thesis' (5.45) drops ``Psi`` and ``1/gamma`` of (5.20) and integrates
+    ``-(-k3 sign - k4 sigma)``, the opposite sign of (5.20); both make the
+    ball-and-beam loop diverge. This class implements (5.20).
+    """
+
+    name = "STA"
+    state_names = ("omega",)
+
+    def __init__(self, c, k, reference=0.0, strict=True, omega0=0.0):
+        super().__init__(reference, strict)
+        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        k = check_gains(self.name, "k", k, length=4, rule="nonnegative")
+        for i in (0, 2):
+            check_gains(self.name, f"k{i + 1}", k[i])
+        self.k = k
+        self.omega0 = float(omega0)
+        self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
+
+    @property
+    def order(self):
+        return self.c.size + 1
+
+    def polynomial(self):
+        return np.r_[1.0, self.c[::-1]]
+
+    def gains(self):
+        return {"c": self.c, "k": self.k}
+
+    def initial_state(self, e):
+        return {"omega": self.omega0 + np.zeros(np.shape(e)[1:])}
+
+    def evaluate(self, e, phi, gamma, r_n):
+        k1, k2, k3, k4 = self.k
+        sigma, known = surface(self.c, e)
+        sgn = np.sign(sigma)
+        rho1 = -k1 * np.sqrt(np.abs(sigma)) * sgn - k2 * sigma + self.state["omega"]
+        u = (rho1 - known - phi + r_n) / gamma
+        return u, sigma, {"omega": -k3 * sgn - k4 * sigma}
+
+
+class SmoothSuperTwisting(Law):
+    r"""Smooth super-twisting (3.19) on the surface (5.44).
+
+    .. math::
+        \rho_1 = -k_1 |\sigma|^{(\mu-1)/\mu}\mathrm{sign}\,\sigma + z, \qquad
+        \dot z = -k_2 |\sigma|^{(\mu-2)/\mu}\mathrm{sign}\,\sigma,
+
+    with :math:`\rho = (\rho_1 - \Psi)/\gamma` as for :class:`SuperTwisting`.
+    ``mu = 2`` is the reduced super-twisting (5.21); for ``mu > 2`` the
+    integral term is continuous and so is the control.
+
+    Parameters
+    ----------
+    c : sequence of float
+        Surface gains (Hurwitz).
+    k : (k1, k2)
+        Both positive.
+    mu : float
+        At least 2.
+    integrate_output : bool, default False
+        Reproduce (3.19) as printed: its left-hand side is the derivative of
+        the input, so ``rho_1`` is integrated once more (an extra internal
+        state ``v``). With it ``mu = 2`` no longer gives super-twisting, which
+        is what the thesis states; see the errata.
+    """
+
+    name = "SSTA"
+
+    def __init__(self, c, k, mu, reference=0.0, strict=True, integrate_output=False):
+        super().__init__(reference, strict)
+        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        self.k = check_gains(self.name, "k", k, length=2)
+        mu = float(check_gains(self.name, "mu", mu, length=1)[0])
+        if mu < 2:
+            raise ValueError(f"{self.name}: mu = {mu:g} must be >= 2 (mu = 2 is "
+                             "super-twisting; below it the integral term is unbounded at "
+                             "sigma = 0)")
+        self.mu = mu
+        self.integrate_output = bool(integrate_output)
+        self.state_names = ("z", "v") if integrate_output else ("z",)
+        self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
+
+    @property
+    def order(self):
+        return self.c.size + 1
+
+    def polynomial(self):
+        return np.r_[1.0, self.c[::-1]]
+
+    def gains(self):
+        return {"c": self.c, "k": self.k, "mu": self.mu}
+
+    def initial_state(self, e):
+        zero = np.zeros(np.shape(e)[1:])
+        return {name: zero for name in self.state_names}
+
+    def evaluate(self, e, phi, gamma, r_n):
+        k1, k2 = self.k
+        sigma, known = surface(self.c, e)
+        sgn, mag = np.sign(sigma), np.abs(sigma)
+        smooth = -k1 * mag ** ((self.mu - 1) / self.mu) * sgn + self.state["z"]
+        rates = {"z": -k2 * mag ** ((self.mu - 2) / self.mu) * sgn}
+        if self.integrate_output:
+            rates["v"] = smooth
+            rho1 = self.state["v"]
+        else:
+            rho1 = smooth
+        u = (rho1 - known - phi + r_n) / gamma
+        return u, sigma, rates
