@@ -1,0 +1,177 @@
+"""Performance measures of a time response.
+
+All functions take the time vector and signals whose last axis is time, so
+they work on one run (``(n_t,)``) or a batch (``(N, n_t)``) and return one
+value per run. A response that never settles gets ``inf``, not NaN.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["settling_time", "rise_time", "overshoot", "steady_state_error", "iae", "ise",
+           "energy", "chattering_index", "sigma_accuracy", "tracking_metrics"]
+
+
+def _prepare(t, y):
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.ndim != 1 or y.shape[-1] != t.size:
+        raise ValueError(f"time has shape {t.shape} but the signal's last axis has "
+                         f"{y.shape[-1]} samples")
+    if np.any(np.isnan(y)):
+        raise ValueError("the signal contains NaN: the run was stopped (see its "
+                         "status); measure the runs that finished")
+    return t, y
+
+
+def _window(t, start):
+    return t >= (t[-1] - start if start is not None else t[0])
+
+
+def settling_time(t, y, target, band=0.02, y0=None):
+    """First time after which ``|y - target|`` stays within the band.
+
+    Parameters
+    ----------
+    band : float, default 0.02
+        Fraction of the change ``|target - y0|`` (2 % criterion).
+    y0 : float, optional
+        Starting value; default ``y[..., 0]``.
+
+    Returns
+    -------
+    float or ndarray
+        Time measured from ``t[0]``; ``inf`` if the response has not settled
+        by the end.
+    """
+    t, y = _prepare(t, y)
+    y0 = y[..., 0] if y0 is None else np.asarray(y0, dtype=float)
+    tol = band * np.abs(target - y0)
+    outside = np.abs(y - target) > np.asarray(tol)[..., None]
+    # index of the last sample outside the band, -1 if none
+    last = np.where(outside.any(-1), y.shape[-1] - 1 - np.argmax(outside[..., ::-1], -1), -1)
+    settled = last < y.shape[-1] - 1
+    idx = np.minimum(last + 1, y.shape[-1] - 1)
+    return np.where(settled, t[idx] - t[0], np.inf)[()]
+
+
+def rise_time(t, y, target, low=0.1, high=0.9, y0=None):
+    """Time to go from ``low`` to ``high`` of the change ``target - y0``.
+
+    Returns ``inf`` where the response never reaches ``high``.
+    """
+    t, y = _prepare(t, y)
+    y0 = y[..., 0] if y0 is None else np.asarray(y0, dtype=float)
+    progress = (y - y0[..., None]) / (target - y0)[..., None]
+    reach_lo = progress >= low
+    reach_hi = progress >= high
+    t_lo = t[np.argmax(reach_lo, -1)]
+    t_hi = np.where(reach_hi.any(-1), t[np.argmax(reach_hi, -1)], np.inf)
+    return (t_hi - t_lo)[()]
+
+
+def overshoot(t, y, target, y0=None):
+    """Largest excursion past the target, in percent of the change ``|target - y0|``.
+
+    For a decreasing step (the ball going from 0.4 m to 0.22 m) the
+    excursion below the target counts.
+    """
+    t, y = _prepare(t, y)
+    y0 = y[..., 0] if y0 is None else np.asarray(y0, dtype=float)
+    direction = np.sign(target - y0)
+    past = (y - target) * direction[..., None]
+    return (100 * np.maximum(past.max(-1), 0) / np.abs(target - y0))[()]
+
+
+def steady_state_error(t, y, target, window=None):
+    """Mean ``|y - target|`` over the last ``window`` seconds (default: last 10 %)."""
+    t, y = _prepare(t, y)
+    window = 0.1 * (t[-1] - t[0]) if window is None else window
+    sel = _window(t, window)
+    err = y[..., sel] - np.asarray(target, dtype=float)[..., None]
+    return np.mean(np.abs(err), -1)[()]
+
+
+def iae(t, e):
+    """Integral of the absolute error ``int |e| dt``."""
+    t, e = _prepare(t, e)
+    return np.trapezoid(np.abs(e), t, axis=-1)[()]
+
+
+def ise(t, e):
+    """Integral of the squared error ``int e^2 dt``."""
+    t, e = _prepare(t, e)
+    return np.trapezoid(e * e, t, axis=-1)[()]
+
+
+def energy(t, u, t_end=None):
+    """Control energy criterion (5.51), ``J = int_0^t_end u^2 dt``.
+
+    ``u`` is held between samples (zero-order hold), so the integral is the
+    exact sum ``sum u_k^2 (t_(k+1) - t_k)``.
+    """
+    t, u = _prepare(t, u)
+    if t_end is not None:
+        keep = t <= t_end + 1e-12
+        t, u = t[keep], u[..., keep]
+    return np.sum(u[..., :-1] ** 2 * np.diff(t), -1)[()]
+
+
+def chattering_index(t, u, window=None):
+    """Total variation of ``u`` per second, ``sum |u_(k+1) - u_k| / T``.
+
+    Over the last ``window`` seconds if given (the sliding phase), else the
+    whole response. First-order SMC switching between ``+-K`` every sample
+    scores about ``2 K / Ts``; a continuous control scores its mean slope.
+    """
+    t, u = _prepare(t, u)
+    sel = _window(t, window)
+    ts, us = t[sel], u[..., sel]
+    return (np.sum(np.abs(np.diff(us, axis=-1)), -1) / (ts[-1] - ts[0]))[()]
+
+
+def sigma_accuracy(t, sigma, window=None):
+    """Steady-state sliding accuracy ``max |sigma|`` over the last ``window`` s
+    (default: last 10 % of the response)."""
+    t, sigma = _prepare(t, sigma)
+    window = 0.1 * (t[-1] - t[0]) if window is None else window
+    return np.max(np.abs(sigma[..., _window(t, window)]), -1)[()]
+
+
+def tracking_metrics(result, target=None, window=None):
+    """The standard table for a set-point response of a :class:`SimulationResult`.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A single run that finished.
+    target : float, optional
+        The set point; default the reference's final value.
+    window : float, optional
+        Length of the steady-state window (s) for the steady-state error,
+        chattering index and sigma accuracy; default the last 10 %.
+
+    Returns
+    -------
+    dict
+        settling_time, rise_time, overshoot_pct, steady_state_error, iae,
+        energy, chattering_index, sigma_accuracy.
+    """
+    if result.n_runs is not None:
+        raise ValueError("tracking_metrics: pass one run (result.run(i)) of a batch")
+    if not result.status.ok:
+        raise ValueError(f"tracking_metrics: the run was stopped ({result.status})")
+    t, y = result.t, result.y
+    target = float(result.reference[-1]) if target is None else float(target)
+    window = 0.1 * (t[-1] - t[0]) if window is None else float(window)
+    return {
+        "settling_time": float(settling_time(t, y, target)),
+        "rise_time": float(rise_time(t, y, target)),
+        "overshoot_pct": float(overshoot(t, y, target)),
+        "steady_state_error": float(steady_state_error(t, y, target, window)),
+        "iae": float(iae(t, y - result.reference)),
+        "energy": float(energy(t, result.u)),
+        "chattering_index": float(chattering_index(t, result.u, window)),
+        "sigma_accuracy": float(sigma_accuracy(t, result.sigma, window)),
+    }
