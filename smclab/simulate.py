@@ -173,7 +173,7 @@ class SimulationResult:
 
 def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
              controller_model=None, sensor=None, u_max=None, record_every=1, t0=0.0,
-             divergence_bound=1e6, progress=False, raise_on_failure=False):
+             divergence_bound=1e6, gamma_min=None, progress=False, raise_on_failure=False):
     """Simulate a sampled-data sliding-mode loop, one run or a batch.
 
     Parameters
@@ -206,6 +206,10 @@ def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
     t0 : float, default 0
     divergence_bound : float, default 1e6
         A state component beyond it in magnitude counts as divergence.
+    gamma_min : float, optional
+        The controller's canonical form counts as singular (``cos(beta) = 0``
+        for the ball and beam) where ``|gamma| < gamma_min``; default
+        ``1e-6 |gamma|`` at the first sample.
     progress : bool, default False
         Show a tqdm progress bar.
     raise_on_failure : bool, default False
@@ -287,6 +291,8 @@ def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
             xi, phi, gamma = nf.evaluate(xm)
             if k == 0:
                 law.reset(t, xi)
+                if gamma_min is None:
+                    gamma_min = 1e-6 * np.min(np.abs(gamma))
                 state_rec = {name: np.full(runs_shape + (n_rec,), np.nan)
                              for name in law.state}
             record = k % record_every == 0
@@ -299,8 +305,8 @@ def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
             else:
                 u, sigma = law.step(t, xi, phi, gamma, Ts)
             u = u + zeros
-            finite = np.isfinite(u)
-            if not finite.all():       # gamma = 0 or not finite
+            finite = np.isfinite(u) & (np.abs(gamma) >= gamma_min)
+            if not finite.all():
                 stop(~finite, t, "singular",
                      lambda i: f"the controller's canonical form is singular "
                                f"(gamma = {_at(gamma, i):.3g}, u = {_at(u, i):.3g})")
@@ -412,12 +418,12 @@ def _disturbance(d, runs_shape):
 
 def _positive(name, value):
     try:
-        value = float(value)
+        number = float(value)
     except (TypeError, ValueError):
         raise TypeError(f"simulate: {name} = {value!r} must be a number") from None
-    if not np.isfinite(value) or value <= 0:
+    if not np.isfinite(number) or number <= 0:
         raise ValueError(f"simulate: {name} = {value!r} must be a positive number")
-    return value
+    return number
 
 
 def _count(name, value):
