@@ -1,0 +1,199 @@
+"""Gain validation, pole placement, and each law's design identity on the
+canonical form (what sigma' becomes once the law is applied)."""
+
+import control
+import numpy as np
+import pytest
+
+import smclab
+from smclab.gains import gain_sets
+
+
+def routh_hurwitz(coeffs):
+    """Routh's criterion, written here independently of python-control."""
+    a = [float(c) for c in coeffs]
+    if a[0] < 0:
+        a = [-c for c in a]
+    rows = [a[0::2], a[1::2]]
+    n = len(a)
+    width = len(rows[0])
+    rows = [r + [0.0] * (width - len(r)) for r in rows]
+    for _ in range(n - 2):
+        r0, r1 = rows[-2], rows[-1]
+        if r1[0] == 0:
+            return False
+        rows.append([(r1[0] * r0[i + 1] - r0[0] * r1[i + 1]) / r1[0]
+                     for i in range(width - 1)] + [0.0])
+    return all(r[0] > 0 for r in rows[:n])
+
+
+THESIS_VERDICT = {   # (table, law, setting) -> Hurwitz in the printed index order?
+    ("4.2", "ISMC", "simulation"): False, ("4.3", "ISMC", "simulation"): True,
+    ("4.4", "ISMC", "implementation"): False,
+    ("5.1", "FOSMC", "simulation"): True, ("5.1", "FOSMC", "implementation"): False,
+    ("5.1", "STA", "simulation"): True, ("5.1", "STA", "implementation"): True,
+    ("5.1", "ISMC", "simulation"): False, ("5.1", "ISMC", "implementation"): False,
+    ("5.1", "FTSMC", "simulation"): True, ("5.1", "FTSMC", "implementation"): True,
+}
+
+
+@pytest.mark.parametrize("gs", gain_sets(), ids=lambda g: g.label)
+def test_printed_gain_sets_hurwitz_verdict(gs):
+    law = gs.make_law(strict=False)
+    assert law.is_hurwitz == routh_hurwitz(law.polynomial())
+    assert law.is_hurwitz == THESIS_VERDICT[(gs.table, gs.law, gs.setting)]
+    if not law.is_hurwitz:
+        with pytest.raises(ValueError, match="not Hurwitz"):
+            gs.make_law()
+
+
+def test_ismc_tables_are_hurwitz_with_reversed_indices():
+    """Tables 4.2 and 4.4 fail as printed but pass with k1..k4 read backwards."""
+    for table in ("4.2", "4.4"):
+        gs = gain_sets(table=table)[0]
+        k = gs.law_arguments()["k0"]
+        assert not routh_hurwitz([1, *k[::-1]])
+        assert routh_hurwitz([1, *k])
+
+
+BAD_GAINS = [
+    (lambda: smclab.FOSMC(c=(-1, 48, 24), K=50), r"c\[0\] = -1 must be positive"),
+    (lambda: smclab.FOSMC(c=(9, 4, 1), K=1), r"s\^3 \+ s\^2 \+ 4 s \+ 9 .*not Hurwitz"),
+    (lambda: smclab.FOSMC(c=(80, 48, 24), K=0), r"K = 0 must be positive"),
+    (lambda: smclab.FOSMC(c=(80, np.nan, 24), K=1), r"c = .* must be finite"),
+    (lambda: smclab.SuperTwisting(c=(80, 48, 14), k=(0, 0, 2, 0)), r"k1 = 0 must be positive"),
+    (lambda: smclab.SuperTwisting(c=(80, 48, 14), k=(1, -1, 2, 0)), r"k\[1\] = -1 must be >= 0"),
+    (lambda: smclab.SuperTwisting(c=(80, 48, 14), k=(1, 2)), r"k = \(1, 2\) must have 4 entries"),
+    (lambda: smclab.SmoothSuperTwisting(c=(80, 48, 14), k=(1, 2), mu=1.5), r"mu = 1.5 must be >= 2"),
+    (lambda: smclab.SmoothSuperTwisting(c=(80, 48, 14), k=(1, 0), mu=3), r"k\[1\] = 0 must be positive"),
+    (lambda: smclab.ISMC(c=(1, 1, 1), k0=(402.98, 250.18, 60, 4.1), K=5), r"not Hurwitz"),
+    (lambda: smclab.ISMC(c=(1, 1), k0=(1, 4, 6, 4), K=5), r"c = .* must have 3 entries"),
+    (lambda: smclab.ISMC(c=(1, 1, 1), k0=(1, 4, 6, 4), K=-5), r"K = -5 must be positive"),
+    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=2, q=9, K=1), r"p = 2 must be an odd positive integer"),
+    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=9, q=3, K=1), r"p = 9 must be smaller than q = 3"),
+    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=3, q=3, K=1), r"p = 3 must be smaller than q = 3"),
+    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=1.5, q=3, K=1), r"p = 1.5 must be an odd"),
+    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=-1, q=3, K=1), r"p = -1 must be an odd"),
+    (lambda: smclab.FTSMC(c=(18, 10), alpha=0, beta=.01, p=3, q=9, K=1), r"alpha = 0 must be positive"),
+    (lambda: smclab.FTSMC(c=(1, -10), alpha=1, beta=.01, p=3, q=9, K=1), r"c\[1\] = -10 must be positive"),
+]
+
+
+@pytest.mark.parametrize("make, message", BAD_GAINS)
+def test_bad_gains_raise_clear_errors(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_pole_placement_with_place_and_acker():
+    poles = [-1, -2, -3 + 1j, -3 - 1j]
+    k_place = smclab.place_gains(poles)
+    k_acker = smclab.place_gains(poles, method="acker")
+    assert k_place.shape == k_acker.shape == (4,)
+    np.testing.assert_allclose(k_place, k_acker, rtol=1e-9)
+    # (s+1)(s+2)((s+3)^2+1) = s^4 + 9 s^3 + 30 s^2 + 42 s + 20, k_i on xi_i
+    np.testing.assert_allclose(k_place, [20, 42, 30, 9], rtol=1e-9)
+    law = smclab.ISMC.from_poles(c=(1, 1, 1), poles=poles, K=1)
+    np.testing.assert_allclose(np.sort_complex(control.poles(law.closed_loop())),
+                               np.sort_complex(np.array(poles, dtype=complex)), atol=1e-9)
+    np.testing.assert_allclose(law.poles(), np.sort_complex(np.array(poles, complex)), atol=1e-9)
+    # a repeated pole needs acker
+    with pytest.raises(ValueError, match="method='acker'"):
+        smclab.place_gains([-2, -2, -2, -2])
+    np.testing.assert_allclose(smclab.place_gains([-2] * 4, method="acker"), [16, 32, 24, 8])
+    with pytest.raises(ValueError, match="negative real part"):
+        smclab.place_gains([-1, 0.5])
+    with pytest.raises(ValueError, match="conjugate pairs"):
+        smclab.place_gains([-1 + 1j, -2])
+
+
+# -- design identities: sigma' after the law is applied, on random canonical states
+def _canonical_sample(rng, n, N=64):
+    e = rng.normal(size=(n, N))
+    phi = rng.normal(size=N)
+    gamma = rng.uniform(0.2, 2, N) * rng.choice([-1, 1], N)
+    r_n = rng.normal()
+    return e, phi, gamma, r_n
+
+
+def test_fosmc_gives_sigma_dot_minus_K_sign(rng):
+    c, K = np.array([80.0, 48, 24]), 50.0
+    law = smclab.FOSMC(c=c, K=K)
+    e, phi, gamma, r_n = _canonical_sample(rng, 4)
+    u, sigma, _ = law.evaluate(e, phi, gamma, r_n)
+    np.testing.assert_allclose(sigma, c @ e[:3] + e[3])
+    e4_dot = phi + gamma * u - r_n
+    np.testing.assert_allclose(c @ e[1:] + e4_dot, -K * np.sign(sigma), atol=1e-9)
+
+
+def test_super_twisting_gives_sigma_dot_rho1(rng):
+    c, k = np.array([80.0, 48, 14]), (37.0, 3.0, 2.0, 0.5)
+    law = smclab.SuperTwisting(c=c, k=k)
+    e, phi, gamma, r_n = _canonical_sample(rng, 4)
+    law.state = {"omega": rng.normal(size=e.shape[1])}
+    u, sigma, rates = law.evaluate(e, phi, gamma, r_n)
+    s = c @ e[:3] + e[3]
+    rho1 = -k[0] * np.sqrt(np.abs(s)) * np.sign(s) - k[1] * s + law.state["omega"]
+    np.testing.assert_allclose(c @ e[1:] + phi + gamma * u - r_n, rho1, atol=1e-9)
+    np.testing.assert_allclose(rates["omega"], -k[2] * np.sign(s) - k[3] * s)
+
+
+def test_smooth_super_twisting_with_mu_2_is_reduced_super_twisting(rng):
+    e, phi, gamma, r_n = _canonical_sample(rng, 4)
+    z = rng.normal(size=e.shape[1])
+    ssta = smclab.SmoothSuperTwisting(c=(80, 48, 14), k=(37, 2), mu=2)
+    sta = smclab.SuperTwisting(c=(80, 48, 14), k=(37, 0, 2, 0))
+    ssta.state, sta.state = {"z": z}, {"omega": z}
+    u1, s1, r1 = ssta.evaluate(e, phi, gamma, r_n)
+    u2, s2, r2 = sta.evaluate(e, phi, gamma, r_n)
+    np.testing.assert_allclose(u1, u2, rtol=1e-12)
+    np.testing.assert_allclose(r1["z"], r2["omega"])
+    # for mu > 2 the integral term is continuous at sigma = 0
+    ssta3 = smclab.SmoothSuperTwisting(c=(1,), k=(1, 1), mu=3)
+    ssta3.state = {"z": np.zeros(3)}
+    _, _, rates = ssta3.evaluate(np.array([[-1e-9, 0, 1e-9], [0, 0, 0]]),
+                                 np.zeros(3), np.ones(3), 0.0)
+    assert np.max(np.abs(rates["z"])) < 1e-2
+
+
+def test_ismc_gives_sigma_dot_minus_K_sign_and_nominal_chain(rng):
+    c, k0, K = np.array([1.2, 1.2, 0.11]), np.array([24.0, 50, 35, 10]), 5.0
+    law = smclab.ISMC(c=c, k0=k0, K=K)
+    e, phi, gamma, r_n = _canonical_sample(rng, 4)
+    law.reset(0.0, e)
+    sigma0 = c @ e[:3] + e[3]
+    np.testing.assert_allclose(law.state["z"], -sigma0)      # z(0) = -sigma0(e(0))
+    law.state["z"] = law.state["z"] + rng.normal(size=e.shape[1])
+    u, sigma, rates = law.evaluate(e, phi, gamma, r_n)
+    e4_dot = phi + gamma * u - r_n
+    sigma_dot = c @ e[1:] + e4_dot + rates["z"]
+    np.testing.assert_allclose(sigma_dot, -K * np.sign(sigma), atol=1e-9)
+    np.testing.assert_allclose(e4_dot, -k0 @ e - K * np.sign(sigma), atol=1e-9)
+
+
+def test_ftsmc_gives_sigma_dot_minus_K_sign(rng):
+    c, a, b, p, q, K = np.array([18.0, 10]), 0.45, 0.5, 3, 9, 1.0
+    law = smclab.FTSMC(c=c, alpha=a, beta=b, p=p, q=q, K=K)
+    e, phi, gamma, r_n = _canonical_sample(rng, 4)
+    u, sigma, _ = law.evaluate(e, phi, gamma, r_n)
+    S = c @ e[:2] + e[2]
+    S_dot = c @ e[1:3] + e[3]
+    S_ddot = c @ e[2:4] + phi + gamma * u - r_n
+    np.testing.assert_allclose(sigma, S_dot + a * S + b * np.cbrt(S))   # p/q = 1/3
+    sigma_dot = S_ddot + a * S_dot + b * (p / q) * np.abs(S) ** (p / q - 1) * S_dot
+    np.testing.assert_allclose(sigma_dot, -K * np.sign(sigma), atol=1e-8)
+
+
+def test_ftsmc_singularity_is_bounded_by_the_floor():
+    law = smclab.FTSMC(c=(18, 10), alpha=0.45, beta=0.01, p=3, q=9, K=1, s_floor=1e-4)
+    e = np.array([[0.0], [0.0], [0.0], [1.0]])    # S = 0 with S' = 1
+    u, sigma, _ = law.evaluate(e, np.zeros(1), -np.ones(1), 0.0)
+    bound = 10 + 0.45 + 0.01 * (1 / 3) * 1e-4 ** (1 / 3 - 1) + 1
+    assert np.all(np.isfinite(u)) and abs(u[0]) <= bound
+
+
+def test_relative_degree_mismatch_is_refused():
+    law = smclab.FOSMC(c=(80, 48, 24), K=5)
+    with pytest.raises(ValueError, match="relative degree 4, but the output of Pendulum "
+                                         "has relative degree 2"):
+        smclab.simulate(smclab.Pendulum(), law, [0.1, 0], 1.0)
