@@ -1,0 +1,92 @@
+"""Benchmark: the sampled-data simulator against python-control's simulation.
+
+Run ``python -m smclab.benchmark``. It simulates the ball and beam under
+first-order SMC (Table 5.1, simulation gains) for 15 s at Ts = 1 ms
+
+* with :func:`smclab.simulate`, one run and a batch of 1000 runs from
+  seeded random initial positions, and
+* with :func:`control.input_output_response` on the same closed loop
+  (continuous-time, as python-control has no zero-order-hold path),
+
+and prints seconds per run and the throughput ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import control
+import numpy as np
+
+import smclab
+from smclab.data import scenario
+from smclab.gains import gain_set
+
+
+def _best_of(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--runs", type=int, default=1000, help="batch size (default 1000)")
+    parser.add_argument("--skip-control", action="store_true",
+                        help="skip the (slow) input_output_response measurement")
+    args = parser.parse_args(argv)
+
+    sp = scenario("set_point")
+    x0, t_final, Ts = np.array(sp["x0"]), sp["t_final"], 1e-3
+    plant = smclab.BallBeam()
+    law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=sp["r_d"])
+    smclab.simulate(plant, law, x0, 0.1, Ts=Ts)            # warm-up (sympy derivation)
+
+    single = _best_of(lambda: smclab.simulate(plant, law, x0, t_final, Ts=Ts), 3)
+    rng = np.random.default_rng(0)
+    X0 = np.zeros((4, args.runs))
+    X0[0] = rng.uniform(0.25, 0.4, args.runs)
+    batch = _best_of(lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts,
+                                             record_every=10), 2)
+    res = smclab.simulate(plant, law, X0, t_final, Ts=Ts, record_every=10)
+    finished = int(np.sum(res.ok))
+
+    print(f"smclab benchmark: ball and beam, FOSMC (Table 5.1 simulation), "
+          f"{t_final:g} s at Ts = {Ts * 1e3:g} ms ({int(t_final / Ts)} samples)")
+    print(f"machine: {platform.processor() or platform.machine()}, "
+          f"{os.cpu_count()} cores, Python {platform.python_version()}, "
+          f"numpy {np.__version__}, control {control.__version__}")
+    print()
+    print(f"{'method':<52}{'s total':>10}{'s / run':>12}")
+    print(f"{'smclab.simulate, 1 run':<52}{single:>10.3f}{single:>12.4f}")
+    label = f"smclab.simulate, batch of {args.runs} (every 10th sample kept)"
+    print(f"{label:<52}{batch:>10.3f}{batch / args.runs:>12.5f}")
+    if not args.skip_control:
+        nf = plant.normal_form
+
+        def closed_loop(t, x, u, params):
+            xi, phi, gamma = nf.evaluate(x)
+            return plant.rhs(t, x, law(t, xi, phi, gamma)[0])
+
+        sys = control.nlsys(closed_loop, None, states=4, inputs=0, outputs=4)
+        T = np.linspace(0, t_final, int(t_final / Ts) + 1)
+        start = time.perf_counter()
+        resp = control.input_output_response(sys, T, X0=x0)
+        ctl = time.perf_counter() - start
+        print(f"{'control.input_output_response, 1 run (RK45)':<52}{ctl:>10.3f}{ctl:>12.4f}")
+        print()
+        print(f"throughput, batch vs input_output_response: "
+              f"{ctl / (batch / args.runs):,.0f} x")
+        print(f"final ball position: smclab {res.x[0, 0, -1]:.4f} m, python-control "
+              f"{resp.states[0, -1]:.4f} m (r_d = {sp['r_d']:g} m)")
+    print(f"batch runs finished: {finished} of {args.runs}")
+
+
+if __name__ == "__main__":
+    main()
