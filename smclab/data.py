@@ -14,7 +14,7 @@ import os
 import tomllib
 from pathlib import Path
 
-__all__ = ["DataFileError", "data_dir", "read_table", "read_scenarios"]
+__all__ = ["DataFileError", "data_dir", "read_table", "read_scenarios", "scenario", "errata"]
 
 
 class DataFileError(ValueError):
@@ -148,3 +148,33 @@ def scenario(name: str, file="scenarios.toml") -> dict:
         raise DataFileError(f"{_resolve(file)}: no scenario {name!r}; "
                             f"available: {sorted(all_)}")
     return dict(all_[name])
+
+
+_ERRATUM_KEYS = ("id", "where", "printed", "correct", "effect", "evidence")
+
+
+def errata(name="errata.toml") -> list:
+    """The thesis' errata found by smclab, from ``data/errata.toml``.
+
+    Returns
+    -------
+    list of dict
+        One per erratum, with keys id, where, printed, correct, effect,
+        evidence and optionally reproduce.
+
+    Raises
+    ------
+    DataFileError
+        If an entry lacks a key or an id repeats.
+    """
+    path = _resolve(name)
+    entries = read_scenarios(path).get("erratum", [])
+    seen = set()
+    for i, e in enumerate(entries, start=1):
+        missing = [k for k in _ERRATUM_KEYS if k not in e]
+        if missing:
+            raise DataFileError(f"{path}, erratum #{i}: missing key(s) {missing}")
+        if e["id"] in seen:
+            raise DataFileError(f"{path}, erratum #{i}: id {e['id']!r} repeats")
+        seen.add(e["id"])
+    return entries

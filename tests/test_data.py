@@ -111,3 +111,24 @@ def test_scenarios():
     assert sq["levels"] == [0.20, 0.14, 0.20] and np.shape(sq["x0"]) == (4,)
     with pytest.raises(DataFileError, match="no scenario 'nope'"):
         scenario("nope")
+
+
+def test_errata_point_at_evidence_that_exists():
+    """Every test an erratum cites as evidence exists, so the errata cannot go stale."""
+    import ast
+    import re
+    from pathlib import Path
+    from smclab.data import errata
+    root = Path(__file__).resolve().parent.parent
+    entries = errata()
+    assert len(entries) >= 20 and len({e["id"] for e in entries}) == len(entries)
+    cited = 0
+    for e in entries:
+        file = None
+        for path, name in re.findall(r"(tests/\w+\.py)?::(\w+)", e["evidence"]):
+            file = path or file          # "a.py::x, ::y" cites two tests of a.py
+            tree = ast.parse((root / file).read_text())
+            names = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
+            assert name in names, f"{e['id']} cites {file}::{name}, which does not exist"
+            cited += 1
+    assert cited >= 10
