@@ -245,3 +245,15 @@ def test_to_timeresponse():
     batch = smclab.simulate(smclab.BallBeam(), law, np.tile(np.c_[X0], 2), 1.0)
     trb = batch.to_timeresponse()
     assert trb.ntraces == 2 and trb.states.shape == (4, 2, 1001)
+
+
+@pytest.mark.parametrize("law", [
+    smclab.ISMC.from_poles(c=(6, 11, 6), poles=[-2, -3, -4, -5], K=0.5),
+    smclab.FOSMC(c=(6, 11, 6), K=0.5),
+    smclab.SuperTwisting(c=(6, 11, 6), k=(1, 0, 0.5, 0)),
+], ids=lambda law: law.name)
+def test_the_same_laws_balance_the_inertia_wheel_pendulum(law):
+    """Plant-agnostic laws: only the canonical form changes, not the law's code."""
+    res = smclab.simulate(smclab.InertiaWheelPendulum(), law, [0.2, 0, 0, 0], 10.0)
+    assert res.status.ok
+    assert abs(res.x[0, -1]) < 1e-3 and abs(res.x[1, -1]) < 1e-2
