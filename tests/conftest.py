@@ -1,15 +1,34 @@
-"""Shared fixtures: the thesis' model written out independently of smclab.
+"""Test set-up, and the thesis' model written out independently of smclab.
 
 The symbolic ball-and-beam below is transcribed from (4.44) with the
 parameter values loaded from data/, so tests can check smclab's model and
 canonical form against it rather than against smclab itself.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy as sp
 
 import smclab
+
+# Notebooks under tests/fixtures are inputs of test_report.py (one raises on
+# purpose), not notebooks whose committed outputs nbval should validate.
+collect_ignore = ["fixtures"]
+
+
+def pytest_configure(config):
+    """Find the nbval sanitize file from the repository root when pytest runs elsewhere."""
+    option = getattr(config.option, "nbval_sanitize_with", None)
+    if option and not Path(option).is_file() and (config.rootpath / option).is_file():
+        config.option.nbval_sanitize_with = str(config.rootpath / option)
+
+
+def pytest_sessionstart(session):
+    """Build matplotlib's font cache before any notebook kernel starts: on a fresh
+    machine its one-time notice on stderr would count as an nbval mismatch."""
+    import matplotlib.font_manager  # noqa: F401
 
 
 @pytest.fixture(scope="session")

@@ -1,0 +1,174 @@
+"""Command line: ``smclab report`` and ``smclab refresh`` (also ``python -m smclab``).
+
+``report`` executes the notebooks into a report folder (see
+:mod:`smclab.report`); ``refresh`` re-executes them in place so that the
+outputs committed with them are the ones nbval will compute.
+
+Exit status: 0 all went well, 1 a notebook failed, 2 the request was
+wrong (unknown notebook or parameter, bad value, bad file), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from . import __version__
+from . import report as rp
+
+EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 1, 2, 130
+
+
+class _Assign(argparse.Action):
+    """Collect ``-p``/``-r NAME VALUE`` pairs in command-line order."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        name, text = values
+        value = text if self.const == "raw" else rp.parse_cli_value(text)
+        setattr(namespace, self.dest, [*(getattr(namespace, self.dest) or []), (name, value)])
+
+
+def _default_notebooks() -> Path:
+    """``./notebooks``, else the ``notebooks/`` of the checkout smclab runs from."""
+    here = Path("notebooks")
+    checkout = Path(__file__).resolve().parents[1] / "notebooks"
+    return here if here.is_dir() or not checkout.is_dir() else checkout
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="smclab", description="Sliding-mode control notebooks: reports and upkeep.")
+    parser.add_argument("--version", action="version", version=f"smclab {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    rep = sub.add_parser(
+        "report",
+        help="execute the notebooks into HTML reports",
+        description="Execute every notebook (or those named by --only) with papermill, in the notebook's "
+        "folder, into OUT: NAME.ipynb, NAME.html, NAME.json and index.html.",
+    )
+    rep.add_argument("--only", nargs="+", metavar="NAME", help="run only these notebooks (stem, file name or number)")
+    rep.add_argument(
+        "-p", "--parameter", nargs=2, metavar=("NAME", "VALUE"), action=_Assign, dest="overrides",
+        help="set a parameter; VALUE is typed as papermill does (8 -> int, 8.0 -> float, True, None, else str)",
+    )
+    rep.add_argument(
+        "-r", "--raw-parameter", nargs=2, metavar=("NAME", "VALUE"), action=_Assign, const="raw",
+        dest="overrides", help="set a str parameter to VALUE as typed",
+    )
+    rep.add_argument(
+        "-f", "--parameters-file", action="append", default=[], metavar="YAML", type=Path,
+        help="YAML parameters; a top-level key naming a notebook holds that notebook's own section (repeatable)",
+    )
+    rep.add_argument("--out", type=Path, default=Path("reports"), metavar="DIR", help="report folder (default: reports)")
+    rep.add_argument("--notebooks", type=Path, default=None, metavar="DIR", help="notebook folder (default: notebooks)")
+    rep.add_argument(
+        "--list-params", nargs="*", metavar="NAME", default=None,
+        help="print the parameters (type, default, help) of these notebooks, or of all, and exit",
+    )
+    rep.add_argument("--timeout", type=float, default=None, metavar="S", help="per-cell time limit in seconds")
+    rep.add_argument("--no-progress", action="store_true", help="no progress bars")
+    rep.set_defaults(handler=_report)
+
+    ref = sub.add_parser(
+        "refresh",
+        help="re-execute notebooks in place with default parameters",
+        description="Re-execute notebooks in place (their folder as working directory, default parameters) "
+        "so that committed outputs match what `python -m pytest` (nbval) computes.",
+    )
+    ref.add_argument("names", nargs="*", metavar="NAME", help="notebooks to refresh (default: all)")
+    ref.add_argument("--notebooks", type=Path, default=None, metavar="DIR", help="notebook folder (default: notebooks)")
+    ref.add_argument("--timeout", type=float, default=None, metavar="S", help="per-cell time limit in seconds")
+    ref.set_defaults(handler=_refresh)
+    return parser
+
+
+def _list_params(notebooks: list[Path]) -> int:
+    for path in notebooks:
+        print(f"{path.name}:")
+        print(rp.format_parameter_table(rp.notebook_parameters(path)))
+        for problem in rp.lint_parameters(path):
+            print(f"  warning: {problem}")
+    return 0
+
+
+def _requested_parameters(args, everything: list[Path], selected: list[Path]) -> dict:
+    """Merge ``-f`` files and ``-p``/``-r`` pairs, checked against the notebooks."""
+    shared: dict = {}
+    sections: dict[Path, dict] = {}
+    for file in args.parameters_file:
+        file_shared, file_sections = rp.load_parameter_file(file, everything)
+        shared.update(file_shared)
+        for path, values in file_sections.items():
+            sections.setdefault(path, {}).update(values)
+    chosen = {p: v for p, v in sections.items() if p in selected}  # sections of others: not this run
+    return rp.resolve_parameters(selected, shared, chosen, dict(args.overrides or []))
+
+
+def _report(args) -> int:
+    everything = rp.find_notebooks(args.notebooks or _default_notebooks())
+    selected = rp.select_notebooks(everything, args.only)
+    if args.list_params is not None:
+        return _list_params(rp.select_notebooks(everything, args.list_params) if args.list_params else selected)
+    if not selected:
+        raise rp.ReportError(f"no notebooks in {args.notebooks or _default_notebooks()}")
+    parameters = _requested_parameters(args, everything, selected)
+    print(f"smclab report: {len(selected)} notebook(s) into {args.out}/", flush=True)
+    start = time.perf_counter()
+    results = rp.run_report(selected, args.out, parameters, progress=not args.no_progress, timeout=args.timeout)
+    return _summary(results, args.out, time.perf_counter() - start)
+
+
+def _summary(results: list[rp.NotebookResult], out: Path, seconds: float) -> int:
+    failed = [r for r in results if r.status != "ok"]
+    print(f"smclab report: {len(results)} notebook(s) in {seconds:.1f} s: {len(results) - len(failed)} ok, {len(failed)} failed")
+    for r in failed:
+        cell = f" (cell [{r.error_cell}])" if r.error_cell is not None else ""
+        where = f" -> {out / r.html}" if r.html else ""
+        print(f"  FAILED {r.name}: {r.error}{cell}{where}")
+    print(f"index: {out / rp.INDEX_HTML}")
+    return EXIT_FAILED if failed else 0
+
+
+def _refresh(args) -> int:
+    from nbclient.exceptions import CellExecutionError
+
+    notebooks = rp.select_notebooks(rp.find_notebooks(args.notebooks or _default_notebooks()), args.names)
+    failed = []
+    for path in notebooks:
+        start = time.perf_counter()
+        try:
+            rp.refresh_notebook(path, timeout=args.timeout)
+        except CellExecutionError as exc:
+            failed.append(path.stem)
+            print(f"FAILED {path.name} (left unchanged):\n{exc}", file=sys.stderr)
+            continue
+        print(f"refreshed {path.name} in {time.perf_counter() - start:.1f} s", flush=True)
+    if failed:
+        print(f"smclab refresh: {len(failed)} failed: {', '.join(failed)}", file=sys.stderr)
+    return EXIT_FAILED if failed else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``smclab`` command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments after the program name; ``sys.argv[1:]`` by default.
+
+    Returns
+    -------
+    int
+        The exit status (see the module docstring).
+    """
+    args = _parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except rp.ReportError as exc:
+        print(f"smclab {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"smclab {args.command}: interrupted; reports not finished were left as they were", file=sys.stderr)
+        return EXIT_INTERRUPTED

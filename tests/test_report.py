@@ -1,0 +1,521 @@
+"""The report pipeline: parameters checked before running, failures kept,
+JSON results, strict nbval over the committed notebooks.
+
+The notebooks under tests/fixtures/report are small inputs written for these
+tests (``ok`` computes ``K * arange(n)``, ``fails`` raises in its third code
+cell); the expected values below are worked out by hand from their source.
+"""
+
+import contextlib
+import dataclasses
+import io
+import json
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import tomllib
+from html.parser import HTMLParser
+from pathlib import Path
+from types import SimpleNamespace
+
+import nbformat
+import numpy as np
+import pytest
+
+from smclab import cli
+from smclab import report as rp
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = ROOT / "notebooks"
+FIXTURES = Path(__file__).parent / "fixtures" / "report"
+OK, FAILS = FIXTURES / "ok.ipynb", FIXTURES / "fails.ipynb"
+
+
+def run_cli(*args):
+    """Run ``smclab ARGS`` in-process; return (exit code, stdout, stderr)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli.main([str(a) for a in args])
+    return code, out.getvalue(), err.getvalue()
+
+
+# --------------------------------------------------------------------------
+# Parameters are checked before anything runs
+# --------------------------------------------------------------------------
+
+
+def test_unknown_parameter_is_rejected_with_the_valid_ones(tmp_path):
+    code, _, err = run_cli("report", "--notebooks", FIXTURES, "--only", "ok", "--out", tmp_path / "r", "-p", "gain", "1")
+    assert code == cli.EXIT_USAGE
+    assert "unknown parameter 'gain' for ok.ipynb" in err
+    for name, type_name, default, help_text in [
+        ("K", "float", "5.0", "switching gain"),
+        ("n", "int", "3", "number of samples"),
+        ("label", "str", '"demo"', "printed before the total"),
+        ("results_path", "str", '""', "where to write JSON results; empty means don't"),
+    ]:
+        assert re.search(rf"^\s+{name}\s+{type_name}\s+{re.escape(default)}\s+{re.escape(help_text)}$", err, re.M), name
+    assert not (tmp_path / "r").exists(), "nothing may run before the parameters are checked"
+
+
+def test_unknown_parameter_suggests_the_close_one():
+    with pytest.raises(rp.ParameterError, match=r"did you mean 'K'\?"):
+        rp.resolve_parameters([OK], overrides={"k": 1.0})
+
+
+def test_shared_parameter_must_exist_in_some_notebook_but_goes_only_where_declared():
+    resolved = rp.resolve_parameters([OK, FAILS], overrides={"K": 6.5})
+    assert resolved == {OK: {"K": 6.5}, FAILS: {}}
+    with pytest.raises(rp.ParameterError, match=r"unknown parameter 'gain' for any of ok.ipynb, fails.ipynb"):
+        rp.resolve_parameters([OK, FAILS], overrides={"gain": 1.0})
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (("-p", "n", "2.5"), "parameter 'n' of ok.ipynb is declared `n: int`, but got 2.5 (float)"),
+        (("-p", "K", "fast"), "parameter 'K' of ok.ipynb is declared `K: float`, but got 'fast' (str)"),
+        (("-p", "K", "True"), "parameter 'K' of ok.ipynb is declared `K: float`, but got True (bool)"),
+        (("-p", "label", "3"), "use -r NAME VALUE"),
+    ],
+)
+def test_wrong_type_is_rejected_naming_parameter_and_value(tmp_path, args, expected):
+    code, _, err = run_cli("report", "--notebooks", FIXTURES, "--only", "ok", "--out", tmp_path / "r", *args)
+    assert code == cli.EXIT_USAGE
+    assert expected in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_int_for_float_is_accepted_and_becomes_a_float():
+    (value,) = rp.resolve_parameters([OK], overrides={"K": 8})[OK].values()
+    assert value == 8.0 and type(value) is float
+
+
+@pytest.mark.parametrize(
+    ("type_name", "value"),
+    [("float", 8), ("float", -0.5), ("int", 3), ("bool", False), ("str", ""), ("None", object()),
+     ("Optional[float]", None), ("Optional[float]", 2), ("list[float]", [1, 2.5]), ("list", []),
+     ("tuple[float, float]", [1.0, 2.0]), ("dict[str, float]", {"K": 1}), ("SomeAlias", "anything")],
+)
+def test_check_value_accepts(type_name, value):
+    rp.check_value("x", value, type_name)
+
+
+@pytest.mark.parametrize(
+    ("type_name", "value"),
+    [("float", True), ("float", "1.0"), ("int", 2.0), ("int", False), ("bool", 1), ("str", None),
+     ("Optional[int]", "x"), ("list[float]", [1.0, "a"]), ("list", "abc"), ("tuple[float, float]", [1.0]),
+     ("dict", [1]), ("dict[str, float]", {"K": "high"})],
+)
+def test_check_value_rejects(type_name, value):
+    with pytest.raises(rp.ParameterError, match=r"parameter 'x' of the notebook is declared"):
+        rp.check_value("x", value, type_name)
+
+
+def test_yaml_exponent_without_a_dot_gets_a_hint():
+    with pytest.raises(rp.ParameterError, match=r"write 1\.0e-3"):
+        rp.check_value("dt", "1e-3", "float")
+
+
+def test_cli_values_are_typed_like_papermill():
+    typed = [rp.parse_cli_value(s) for s in ("8", "-2", "8.0", "1e-3", "True", "False", "None", "sta", "")]
+    assert typed == [8, -2, 8.0, 0.001, True, False, None, "sta", ""]
+    assert [type(v) for v in typed[:3]] == [int, int, float]
+
+
+def test_parameter_file_sections_and_precedence(tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("label: everywhere\nn: 9\nok:\n  n: 4\n  label: only-ok\n")
+    shared, sections = rp.load_parameter_file(params, [OK, FAILS])
+    assert shared == {"label": "everywhere", "n": 9}
+    assert sections == {OK: {"n": 4, "label": "only-ok"}}
+    resolved = rp.resolve_parameters([OK, FAILS], shared, sections, overrides={"label": "cli"})
+    assert resolved[OK] == {"label": "cli", "n": 4}  # -p beats a section, which beats the top level
+    assert resolved[FAILS] == {}
+
+
+def test_parameter_file_section_names_must_belong_to_their_notebook(tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("fails:\n  K: 1.0\n")
+    shared, sections = rp.load_parameter_file(params, [OK, FAILS])
+    with pytest.raises(rp.ParameterError, match=r"unknown parameter 'K' for fails.ipynb"):
+        rp.resolve_parameters([OK, FAILS], shared, sections)
+
+
+def test_parameter_file_errors_are_clear(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("ok: 3\n")
+    with pytest.raises(rp.ReportError, match=r"'ok' names the notebook ok.ipynb, so its value must be a mapping"):
+        rp.load_parameter_file(bad, [OK])
+    with pytest.raises(rp.ReportError, match=r"does not exist"):
+        rp.load_parameter_file(tmp_path / "missing.yaml", [OK])
+
+
+def test_list_params_prints_the_table():
+    code, out, _ = run_cli("report", "--notebooks", FIXTURES, "--list-params", "ok")
+    assert code == 0
+    assert out.splitlines()[:3] == [
+        "ok.ipynb:",
+        "  name          type   default  help",
+        "  K             float  5.0      switching gain",
+    ]
+
+
+def test_only_with_an_unknown_notebook_lists_the_notebooks(tmp_path):
+    code, _, err = run_cli("report", "--notebooks", FIXTURES, "--only", "nope", "--out", tmp_path)
+    assert code == cli.EXIT_USAGE
+    assert "no notebook called 'nope'; the notebooks are: fails, ok" in err
+
+
+# --------------------------------------------------------------------------
+# A run over the fixtures: one notebook fails, the other completes
+# --------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def fixture_run(tmp_path_factory):
+    """``smclab report`` over both fixtures with ``-p K 8`` and ``-f`` setting ok's n to 4."""
+    out = tmp_path_factory.mktemp("reports")
+    params = out.parent / "params.yaml"
+    params.write_text("ok:\n  n: 4\n")
+    code, stdout, stderr = run_cli(
+        "report", "--notebooks", FIXTURES, "--out", out, "-p", "K", "8", "-f", params, "--no-progress"
+    )
+    return SimpleNamespace(code=code, out=out, stdout=stdout, stderr=stderr)
+
+
+def test_failed_notebook_exits_non_zero_with_a_summary(fixture_run):
+    assert fixture_run.code == cli.EXIT_FAILED
+    assert "2 notebook(s)" in fixture_run.stdout and "1 ok, 1 failed" in fixture_run.stdout
+    assert "FAILED fails: ValueError: deliberate failure in a fixture (cell [4])" in fixture_run.stdout
+
+
+def test_failed_notebook_still_has_its_error_report(fixture_run):
+    nb = nbformat.read(fixture_run.out / "fails.ipynb", as_version=4)
+    code_cells = {c.id: c for c in nb.cells if c.cell_type == "code"}
+    assert code_cells["before"].outputs[0].text == "before the failure\n"
+    (error,) = code_cells["boom"].outputs
+    assert (error.output_type, error.ename, error.evalue) == ("error", "ValueError", "deliberate failure in a fixture")
+    assert code_cells["after"].execution_count is None and not code_cells["after"].outputs
+    html_text = (fixture_run.out / "fails.html").read_text()
+    assert "deliberate failure in a fixture" in html_text and "papermill-error-cell" in html_text
+
+
+def test_other_notebooks_still_complete(fixture_run):
+    nb = nbformat.read(fixture_run.out / "ok.ipynb", as_version=4)
+    printed = [o.text for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "stream"]
+    assert printed == ["demo: total 48.0\n"]  # 8 * (0 + 1 + 2 + 3)
+    assert (fixture_run.out / "ok.html").exists()
+
+
+def test_index_marks_status_and_parameters_used(fixture_run):
+    index = json.loads((fixture_run.out / "index.json").read_text())
+    rows = {r["name"]: r for r in index["notebooks"]}
+    assert (rows["ok"]["status"], rows["fails"]["status"]) == ("ok", "failed")
+    assert rows["fails"]["error"] == "ValueError: deliberate failure in a fixture"
+    assert rows["fails"]["error_cell"] == 4  # In [4]: after the cell papermill injects
+    used = {p["name"]: (p["value"], p["overridden"]) for p in rows["ok"]["parameters"]}
+    assert used == {"K": ("8.0", True), "n": ("4", True), "label": ('"demo"', False)}
+    page = (fixture_run.out / "index.html").read_text()
+    assert "deliberate failure in a fixture" in page and "K = 8.0" in page
+
+
+def test_json_results_written_when_results_path_is_set(fixture_run):
+    results = json.loads((fixture_run.out / "ok.json").read_text())
+    assert results == {"K": 8.0, "n": 4, "samples": [0.0, 8.0, 16.0, 24.0], "total": 48.0}
+    assert not (fixture_run.out / "fails.json").exists()
+
+
+class _Links(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.hrefs, self.scripts = [], []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "a" and attrs.get("href"):
+            self.hrefs.append(attrs["href"])
+        if tag == "script" and attrs.get("src"):
+            self.scripts.append(attrs["src"])
+
+
+def _links(path):
+    parser = _Links()
+    parser.feed(path.read_text())
+    return parser
+
+
+def test_index_links_resolve_and_reports_load_nothing_from_the_network(fixture_run):
+    index = _links(fixture_run.out / "index.html")
+    assert {"ok.html", "ok.ipynb", "ok.json", "fails.html", "fails.ipynb"} <= set(index.hrefs)
+    for href in index.hrefs:
+        assert (fixture_run.out / href).is_file(), href
+    for page in ("ok.html", "fails.html"):
+        links = _links(fixture_run.out / page)
+        assert "index.html" in links.hrefs
+        assert links.scripts == [rp.MATHJAX_URL]
+        assert (fixture_run.out / rp.MATHJAX_URL.split("?")[0]).is_file()
+
+
+def test_no_temporary_files_are_left(fixture_run):
+    assert not [p.name for p in fixture_run.out.iterdir() if p.name.startswith(".")]
+
+
+def test_interrupted_run_keeps_the_previous_report(tmp_path, monkeypatch):
+    import papermill
+
+    for name in ("ok.ipynb", "ok.html", "ok.json"):
+        (tmp_path / name).write_text("previous report")
+
+    def interrupted(input_path, output_path, parameters, **kwargs):
+        Path(output_path).write_text('{"half": ')  # papermill saves as it goes
+        Path(parameters["results_path"]).write_text("{}")  # the notebook got as far as its results
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(papermill, "execute_notebook", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        rp.run_notebook(OK, tmp_path, {}, exporter=object(), progress=False)
+    assert {p.name: p.read_text() for p in tmp_path.iterdir()} == {
+        "ok.ipynb": "previous report",
+        "ok.html": "previous report",
+        "ok.json": "previous report",
+    }
+
+
+def test_interrupted_first_run_leaves_nothing(tmp_path, monkeypatch):
+    import papermill
+
+    def interrupted(input_path, output_path, parameters, **kwargs):
+        Path(output_path).write_text('{"half": ')
+        Path(parameters["results_path"]).write_text("{}")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(papermill, "execute_notebook", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        rp.run_notebook(OK, tmp_path, {}, exporter=object(), progress=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failure_before_any_output_keeps_the_previous_report(tmp_path, monkeypatch):
+    import papermill
+
+    for name in ("ok.ipynb", "ok.html", "ok.json"):
+        (tmp_path / name).write_text("previous report")
+
+    def no_kernel(input_path, output_path, parameters, **kwargs):
+        raise RuntimeError("no kernel named python3")
+
+    monkeypatch.setattr(papermill, "execute_notebook", no_kernel)
+    result = rp.run_notebook(OK, tmp_path, {}, exporter=object(), progress=False)
+    assert (result.status, result.error, result.html) == ("failed", "RuntimeError: no kernel named python3", None)
+    assert {p.name: p.read_text() for p in tmp_path.iterdir()} == dict.fromkeys(
+        ["ok.ipynb", "ok.html", "ok.json"], "previous report"
+    )
+
+
+def test_kernels_run_on_this_python():
+    manager = rp._kernel_manager_class()(kernel_name="python3")
+    assert manager.kernel_spec.argv[:3] == [sys.executable, "-m", "ipykernel_launcher"]
+
+
+# --------------------------------------------------------------------------
+# write_results
+# --------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class _Gains:
+    k1: float
+    k2: np.float64
+
+
+def test_write_results_converts_numpy_and_sorts_keys(tmp_path):
+    path = tmp_path / "sub" / "r.json"
+    rp.write_results(
+        path,
+        {
+            "z": np.int64(3),
+            "a": np.array([[1.0, 2.0]]),
+            "flag": np.bool_(True),
+            "pole": complex(-1.0, 2.0),
+            "poles": np.array([-1 + 0j, -2 - 1j]),
+            "gains": _Gains(1.5, np.float64(2.5)),
+            "never": np.inf,
+            "nan": float("nan"),
+        },
+    )
+    assert path.read_text() == (
+        '{\n  "a": [\n    [\n      1.0,\n      2.0\n    ]\n  ],\n  "flag": true,\n'
+        '  "gains": {\n    "k1": 1.5,\n    "k2": 2.5\n  },\n  "nan": null,\n  "never": null,\n'
+        '  "pole": {\n    "imag": 2.0,\n    "real": -1.0\n  },\n'
+        '  "poles": [\n    {\n      "imag": 0.0,\n      "real": -1.0\n    },\n'
+        '    {\n      "imag": -1.0,\n      "real": -2.0\n    }\n  ],\n  "z": 3\n}\n'
+    )
+    assert [p.name for p in path.parent.iterdir()] == ["r.json"]
+
+
+def test_write_results_with_empty_path_writes_nothing(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert rp.write_results("", {"K": 1.0}) is None
+    assert rp.write_results(None, {"K": 1.0}) is None
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_write_results_names_what_it_cannot_convert(tmp_path):
+    with pytest.raises(TypeError, match=r"data\['law'\]\['sign'\] is a function"):
+        rp.write_results(tmp_path / "r.json", {"law": {"sign": lambda s: s}})
+    with pytest.raises(TypeError, match=r"key 3 in data has type int; keys must be str"):
+        rp.write_results(tmp_path / "r.json", {3: 1.0})
+    assert not list(tmp_path.iterdir()), "a failed write leaves no file"
+
+
+def test_write_results_keeps_the_old_file_if_conversion_fails(tmp_path):
+    path = tmp_path / "r.json"
+    rp.write_results(path, {"K": 1.0})
+    with pytest.raises(TypeError):
+        rp.write_results(path, {"K": object()})
+    assert json.loads(path.read_text()) == {"K": 1.0}
+
+
+# --------------------------------------------------------------------------
+# Refreshing committed outputs
+# --------------------------------------------------------------------------
+
+
+def test_refresh_writes_outputs_deterministically(tmp_path):
+    folder = tmp_path / "notebooks"
+    folder.mkdir()
+    nb_path = folder / "ok.ipynb"
+    shutil.copy(OK, nb_path)
+    assert run_cli("refresh", "--notebooks", folder)[0] == 0
+    first = nb_path.read_bytes()
+    nb = nbformat.reads(first.decode(), as_version=4)
+    assert [c.execution_count for c in nb.cells if c.cell_type == "code"] == [1, 2, 3]
+    assert [o.text for c in nb.cells if c.cell_type == "code" for o in c.outputs] == ["demo: total 15.0\n"]
+    assert "papermill" not in nb.metadata
+    assert all("execution" not in c.metadata for c in nb.cells), "no run timestamps in committed notebooks"
+    assert [c.id for c in nb.cells] == [c.id for c in nbformat.read(OK, as_version=4).cells]
+    assert run_cli("refresh", "--notebooks", folder, "ok")[0] == 0
+    assert nb_path.read_bytes() == first
+
+
+def test_refresh_leaves_a_failing_notebook_unchanged(tmp_path):
+    shutil.copy(FAILS, tmp_path / "fails.ipynb")
+    before = (tmp_path / "fails.ipynb").read_bytes()
+    code, _, err = run_cli("refresh", "--notebooks", tmp_path)
+    assert code == cli.EXIT_FAILED
+    assert "deliberate failure in a fixture" in err
+    assert (tmp_path / "fails.ipynb").read_bytes() == before
+
+
+# --------------------------------------------------------------------------
+# nbval: the committed notebooks, strictly compared
+# --------------------------------------------------------------------------
+
+
+def _project_options():
+    """The ``addopts`` of ``python -m pytest``, with the sanitize file made absolute."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
+    options = shlex.split(config["addopts"])
+    i = options.index("--nbval-sanitize-with")
+    options[i + 1] = str(ROOT / options[i + 1])
+    return options
+
+
+def test_pytest_runs_nbval_strictly_over_notebooks():
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
+    assert "notebooks" in config["testpaths"] and "tests" in config["testpaths"]
+    options = shlex.split(config["addopts"])
+    assert "--nbval" in options and "--nbval-lax" not in options
+
+
+def _stale_copy(source, target):
+    """Copy a notebook, changing one digit of its first printed number.
+
+    Returns the code cell's index (nbval's "Cell N") and the changed line.
+    """
+    nb = nbformat.read(source, as_version=4)
+    code_cells = [c for c in nb.cells if c.cell_type == "code"]
+    for index, cell in enumerate(code_cells):
+        for output in cell.outputs:
+            digit = re.search(r"\d", output.get("text", "")) if output.output_type == "stream" else None
+            if digit:
+                output.text = output.text[: digit.start()] + str((int(digit.group()) + 1) % 10) + output.text[digit.end() :]
+                nbformat.write(nb, target)
+                return index, output.text[: digit.end()].splitlines()[-1]
+    raise AssertionError(f"{source} prints no number to make stale")
+
+
+def test_stale_committed_output_makes_nbval_fail(tmp_path):
+    template = NOTEBOOKS / "00_template.ipynb"
+    shutil.copy(template, tmp_path / "fresh.ipynb")
+    stale_cell, stale_line = _stale_copy(template, tmp_path / "stale.ipynb")
+    (tmp_path / "pytest.ini").write_text("[pytest]\n")  # keep the repository's conftest and options out
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "-c", str(tmp_path / "pytest.ini"), "-p", "no:cacheprovider",
+         *_project_options(), "-rA", "fresh.ipynb", "stale.ipynb"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300,
+    )
+    summary = [line for line in result.stdout.splitlines() if line.startswith(("PASSED", "FAILED", "ERROR"))]
+    assert result.returncode == 1, result.stdout[-3000:]
+    failed = [s.split(" - ")[0] for s in summary if not s.startswith("PASSED")]
+    assert failed == [f"FAILED stale.ipynb::Cell {stale_cell}"], summary
+    assert any(s.startswith("PASSED fresh.ipynb::Cell") for s in summary), "the unchanged copy passes"
+    assert "mismatch 'stdout'" in result.stdout and stale_line in result.stdout
+
+
+def _sanitize(text):
+    from nbval.plugin import get_sanitize_patterns
+
+    for regex, replace in get_sanitize_patterns((NOTEBOOKS / "nbval_sanitize.cfg").read_text()):
+        text = re.sub(regex, replace, text)
+    return text
+
+
+@pytest.mark.parametrize(
+    ("run1", "run2"),
+    [
+        ("<smclab.Law object at 0x7f3a2c1d9e10>", "<smclab.Law object at 0x7f00deadbeef>"),
+        ("CPU times: user 1.2 s, sys: 3 ms, total: 1.2 s\nWall time: 1.25 s", "CPU times: user 9 ms\nWall time: 9 ms"),
+        ("12.3 ms ± 45.6 µs per loop (mean ± std. dev. of 7 runs, 100 loops each)",
+         "9.1 ms ± 2 µs per loop (mean ± std. dev. of 7 runs, 100 loops each)"),
+        ("simulated 200 runs, elapsed 1.23 s", "simulated 200 runs, elapsed 0.98 s"),
+        ("runs: 100%|##########| 50/50 [00:01<00:00, 45.67it/s]", "runs: 100%|##########| 50/50 [00:00<00:00, 99.10it/s]"),
+    ],
+)
+def test_sanitize_hides_what_varies_between_runs(run1, run2):
+    assert run1 != run2 and _sanitize(run1) == _sanitize(run2)
+
+
+@pytest.mark.parametrize(
+    ("run1", "run2"),
+    [
+        ("settling time 1.23 s", "settling time 1.24 s"),
+        ("reaching time   0.535 s", "reaching time   0.536 s"),
+        ("runs: 100%|##########| 50/50 [00:01<00:00, 45.67it/s]", "runs: 100%|##########| 49/50 [00:01<00:00, 45.67it/s]"),
+        ("poles [-1. -2.]", "poles [-1. -3.]"),
+    ],
+)
+def test_sanitize_keeps_results(run1, run2):
+    assert _sanitize(run1) != _sanitize(run2)
+
+
+# --------------------------------------------------------------------------
+# Every notebook follows the template
+# --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("path", sorted(NOTEBOOKS.glob("*.ipynb")), ids=lambda p: p.name)
+def test_notebooks_follow_the_pattern(path):
+    assert rp.lint_parameters(path) == []
+    nb = nbformat.read(path, as_version=4)
+    headings = [line for c in nb.cells if c.cell_type == "markdown" for line in c.source.splitlines()
+                if line.startswith("#")]
+    assert headings and headings[0].startswith("# "), "a title first"
+    for section in ("Theory", "Things to try"):
+        assert any(section.lower() in h.lower() for h in headings), f"a '{section}' section"
+    counts = [c.execution_count for c in nb.cells if c.cell_type == "code"]
+    assert counts == list(range(1, len(counts) + 1)), "committed executed in order: run `python -m smclab refresh`"
+    assert nb.metadata.kernelspec.name == "python3"
