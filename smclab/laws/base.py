@@ -19,7 +19,7 @@ import numpy as np
 
 from ..reference import as_reference
 
-__all__ = ["Law", "check_gains", "hurwitz_roots"]
+__all__ = ["Law", "SurfaceLaw", "check_gains", "hurwitz_roots"]
 
 
 def check_gains(law, name, values, *, length=None, rule="positive"):
@@ -189,6 +189,29 @@ class Law:
     def __repr__(self):
         gains = ", ".join(f"{k}={_repr_gain(v)}" for k, v in self.gains().items())
         return f"{type(self).__name__}({gains}, reference={self.reference!r})"
+
+
+class SurfaceLaw(Law):
+    """A law on a surface ``c_1 e_1 + ... + c_m e_m + e_(m+1)`` with Hurwitz ``c``.
+
+    FOSMC, STA and SSTA slide on (5.6) with ``m = n - 1``; FTSMC's ``S`` (5.29)
+    stops one order earlier, ``m = n - 2``. The nominal closed loop is the
+    surface's own dynamics, ``s^m + c_m s^(m-1) + ... + c_1``.
+    """
+
+    _order_above_surface = 1   # n - m
+
+    def __init__(self, c, reference=0.0, strict=True):
+        super().__init__(reference, strict)
+        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
+
+    @property
+    def order(self):
+        return self.c.size + self._order_above_surface
+
+    def polynomial(self):
+        return np.r_[1.0, self.c[::-1]]
 
 
 def _repr_gain(v):

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Law, check_gains
+from .base import SurfaceLaw, check_gains
 from .common import surface
 
 __all__ = ["FOSMC"]
 
 
-class FOSMC(Law):
+class FOSMC(SurfaceLaw):
     r"""First-order SMC on the surface (5.43).
 
     .. math::
@@ -41,17 +41,8 @@ class FOSMC(Law):
     name = "FOSMC"
 
     def __init__(self, c, K, reference=0.0, strict=True):
-        super().__init__(reference, strict)
-        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        super().__init__(c, reference, strict)
         self.K = float(check_gains(self.name, "K", K, length=1)[0])
-        self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
-
-    @property
-    def order(self):
-        return self.c.size + 1
-
-    def polynomial(self):
-        return np.r_[1.0, self.c[::-1]]
 
     def gains(self):
         return {"c": self.c, "K": self.K}

@@ -6,13 +6,13 @@ import numbers
 
 import numpy as np
 
-from .base import Law, check_gains
+from .base import SurfaceLaw, check_gains
 from .common import surface
 
 __all__ = ["FTSMC"]
 
 
-class FTSMC(Law):
+class FTSMC(SurfaceLaw):
     r"""Fast terminal SMC on the surface (5.28).
 
     .. math::
@@ -52,10 +52,10 @@ class FTSMC(Law):
     """
 
     name = "FTSMC"
+    _order_above_surface = 2
 
     def __init__(self, c, alpha, beta, p, q, K, reference=0.0, strict=True, s_floor=1e-6):
-        super().__init__(reference, strict)
-        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        super().__init__(c, reference, strict)
         self.alpha = float(check_gains(self.name, "alpha", alpha, length=1)[0])
         self.beta = float(check_gains(self.name, "beta", beta, length=1)[0])
         self.K = float(check_gains(self.name, "K", K, length=1)[0])
@@ -65,14 +65,6 @@ class FTSMC(Law):
                              "(p, q odd positive integers with p < q)")
         self.p, self.q = p, q
         self.s_floor = float(check_gains(self.name, "s_floor", s_floor, length=1)[0])
-        self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
-
-    @property
-    def order(self):
-        return self.c.size + 2
-
-    def polynomial(self):
-        return np.r_[1.0, self.c[::-1]]
 
     def gains(self):
         return {"c": self.c, "alpha": self.alpha, "beta": self.beta, "p": self.p,

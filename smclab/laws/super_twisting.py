@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Law, check_gains
+from .base import SurfaceLaw, check_gains
 from .common import surface
 
 __all__ = ["SuperTwisting", "SmoothSuperTwisting"]
 
 
-class SuperTwisting(Law):
+class SuperTwisting(SurfaceLaw):
     r"""Super-twisting on the surface (5.44), in the general form (5.20).
 
     With :math:`\Psi = \sum_i c_i e_{i+1} + \varphi - r_d^{(n)}` the law is
@@ -45,21 +45,12 @@ class SuperTwisting(Law):
     state_names = ("omega",)
 
     def __init__(self, c, k, reference=0.0, strict=True, omega0=0.0):
-        super().__init__(reference, strict)
-        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        super().__init__(c, reference, strict)
         k = check_gains(self.name, "k", k, length=4, rule="nonnegative")
         for i in (0, 2):
             check_gains(self.name, f"k{i + 1}", k[i])
         self.k = k
         self.omega0 = float(omega0)
-        self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
-
-    @property
-    def order(self):
-        return self.c.size + 1
-
-    def polynomial(self):
-        return np.r_[1.0, self.c[::-1]]
 
     def gains(self):
         return {"c": self.c, "k": self.k}
@@ -76,7 +67,7 @@ class SuperTwisting(Law):
         return u, sigma, {"omega": -k3 * sgn - k4 * sigma}
 
 
-class SmoothSuperTwisting(Law):
+class SmoothSuperTwisting(SurfaceLaw):
     r"""Smooth super-twisting (3.19) on the surface (5.44).
 
     .. math::
@@ -105,8 +96,7 @@ class SmoothSuperTwisting(Law):
     name = "SSTA"
 
     def __init__(self, c, k, mu, reference=0.0, strict=True, integrate_output=False):
-        super().__init__(reference, strict)
-        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        super().__init__(c, reference, strict)
         self.k = check_gains(self.name, "k", k, length=2)
         mu = float(check_gains(self.name, "mu", mu, length=1)[0])
         if mu < 2:
@@ -116,14 +106,6 @@ class SmoothSuperTwisting(Law):
         self.mu = mu
         self.integrate_output = bool(integrate_output)
         self.state_names = ("z", "v") if integrate_output else ("z",)
-        self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
-
-    @property
-    def order(self):
-        return self.c.size + 1
-
-    def polynomial(self):
-        return np.r_[1.0, self.c[::-1]]
 
     def gains(self):
         return {"c": self.c, "k": self.k, "mu": self.mu}
