@@ -13,6 +13,7 @@ one sample period (forward Euler, as a digital controller does).
 
 from __future__ import annotations
 
+import copy
 import numbers
 
 import numpy as np
@@ -111,6 +112,7 @@ class Law:
         self.reference = as_reference(reference)
         self.strict = bool(strict)
         self.state = {}
+        self.initial = {}      # internal states' starting values chosen by the user
 
     # -- to be provided by each law ----------------------------------------------
     @property
@@ -172,7 +174,39 @@ class Law:
     def reset(self, t, xi):
         """Initialise the internal states from the first sample of ``xi``."""
         e, _ = self.errors(t, xi)
-        self.state = {k: np.array(v, dtype=float) for k, v in self.initial_state(e).items()}
+        runs = np.shape(e)[1:]
+        state = self.initial_state(e)
+        state.update({k: np.asarray(v, dtype=float) + np.zeros(runs)
+                      for k, v in self.initial.items()})
+        self.state = {k: np.array(v, dtype=float) for k, v in state.items()}
+
+    def with_initial_state(self, **states):
+        """A copy of the law whose internal states start at the given values.
+
+        Parameters
+        ----------
+        **states : float or array_like of shape (N,)
+            Starting values by state name (``omega`` for STA, ``z`` for ISMC
+            and SSTA, ...), one per run of a batch if arrays. They replace the
+            law's own choice, e.g. ISMC's ``z(0) = -sigma0`` (set ``z=0`` to see
+            the reaching phase that (3.35)'s ``z(0) = 0`` brings back).
+
+        Raises
+        ------
+        ValueError
+            If a name is not one of the law's internal states.
+        """
+        unknown = sorted(set(states) - set(self.state_names))
+        if unknown:
+            raise ValueError(f"{self.name}: no internal state(s) {unknown}; it has "
+                             f"{list(self.state_names)}")
+        for k, v in states.items():
+            if not np.all(np.isfinite(np.asarray(v, dtype=float))):
+                raise ValueError(f"{self.name}: initial {k} = {v!r} must be finite")
+        new = copy.copy(self)
+        new.state = {}
+        new.initial = {**self.initial, **states}
+        return new
 
     def __call__(self, t, xi, phi, gamma):
         """``(u, sigma, derivatives of the internal states)`` at one sample."""

@@ -59,11 +59,7 @@ class FTSMC(SurfaceLaw):
         self.alpha = float(check_gains(self.name, "alpha", alpha, length=1)[0])
         self.beta = float(check_gains(self.name, "beta", beta, length=1)[0])
         self.K = float(check_gains(self.name, "K", K, length=1)[0])
-        p, q = (_odd_positive(self.name, name, v) for name, v in (("p", p), ("q", q)))
-        if p >= q:
-            raise ValueError(f"{self.name}: p = {p} must be smaller than q = {q} "
-                             "(p, q odd positive integers with p < q)")
-        self.p, self.q = p, q
+        self.p, self.q = check_exponent(self.name, p, q)
         self.s_floor = float(check_gains(self.name, "s_floor", s_floor, length=1)[0])
 
     def gains(self):
@@ -82,10 +78,26 @@ class FTSMC(SurfaceLaw):
         return u, sigma, {}
 
 
-def _odd_positive(law, name, value):
-    """``value`` as an int if it is an odd positive integer (5.0 is accepted as 5)."""
-    whole = isinstance(value, numbers.Real) and float(value).is_integer()
-    if not whole or value <= 0 or int(value) % 2 == 0:
-        raise ValueError(f"{law}: {name} = {value!r} must be an odd positive integer "
+def check_exponent(where, p, q):
+    """``(p, q)`` as ints if both are odd positive integers with ``p < q``.
+
+    The fast terminal term ``S^(p/q)`` needs them so (3.38): odd, so the power
+    of a negative ``S`` is real; ``p < q``, so it is steeper than linear near 0.
+    ``5.0`` is accepted as ``5``.
+
+    Raises
+    ------
+    ValueError
+        Naming ``where``, the offending value and the rule.
+    """
+    out = []
+    for name, value in (("p", p), ("q", q)):
+        whole = isinstance(value, numbers.Real) and float(value).is_integer()
+        if not whole or value <= 0 or int(value) % 2 == 0:
+            raise ValueError(f"{where}: {name} = {value!r} must be an odd positive integer "
+                             "(p, q odd positive integers with p < q)")
+        out.append(int(value))
+    if out[0] >= out[1]:
+        raise ValueError(f"{where}: p = {out[0]} must be smaller than q = {out[1]} "
                          "(p, q odd positive integers with p < q)")
-    return int(value)
+    return tuple(out)

@@ -50,13 +50,14 @@ class SuperTwisting(SurfaceLaw):
         for i in (0, 2):
             check_gains(self.name, f"k{i + 1}", k[i])
         self.k = k
-        self.omega0 = float(omega0)
+        self.initial = {"omega": float(check_gains(self.name, "omega0", omega0, length=1,
+                                                   rule="finite")[0])}
 
     def gains(self):
         return {"c": self.c, "k": self.k}
 
     def initial_state(self, e):
-        return {"omega": self.omega0 + np.zeros(np.shape(e)[1:])}
+        return {"omega": np.zeros(np.shape(e)[1:])}
 
     def evaluate(self, e, phi, gamma, r_n):
         k1, k2, k3, k4 = self.k
