@@ -1,0 +1,272 @@
+"""Chapter 3, as the notebook 03_sliding_mode_fundamentals states it: claims about
+SMC, ISMC, STA/SSTA, FTSMC and sampling that a wrong model, law or measurement
+would break. Reference values come from theory (closed forms written out here,
+python-control's nominal response, homogeneity exponents), not from smclab."""
+
+import json
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+
+import smclab
+from smclab import metrics, phase
+
+PEND = smclab.Pendulum()
+P = PEND.params
+ML2 = P.m * P.l ** 2
+
+
+def torque(t):
+    return 0.2 + 0.2 * np.sin(2 * t)
+
+
+D_MAX = 0.4
+
+
+def _ring(n, radius=1.0):
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return radius * np.cos(a), radius * np.sin(a)
+
+
+def _slope(x, y):
+    return np.polyfit(np.log(x), np.log(y), 1)[0]
+
+
+# --------------------------------------------------------------------------
+# 1-2: SMC and ISMC on the pendulum
+# --------------------------------------------------------------------------
+
+
+def test_smc_reaches_the_surface_before_the_bound_and_then_slides():
+    """t_r <= |sigma(0)| / (K - D/(m l^2)); afterwards |sigma| <= Ts (K + D/(m l^2))
+    and the angle decays as exp(-c1 t) from where it reached the surface."""
+    c1, K, Ts = 2.0, 5.0, 1e-3
+    res = smclab.simulate(PEND, smclab.FOSMC(c=(c1,), K=K), [1.0, 0.0], 5.0, Ts=Ts,
+                          disturbance=torque)
+    assert res.status.ok
+    k_r = np.flatnonzero(np.sign(res.sigma[1:]) != np.sign(res.sigma[:-1]))[0] + 1
+    bound = abs(res.sigma[0]) / (K - D_MAX / ML2)
+    assert 0.5 * bound < res.t[k_r] <= bound
+    # one step, plus O(Ts^2) from the drift of phi between samples
+    assert np.max(np.abs(res.sigma[k_r:])) <= 1.02 * Ts * (K + D_MAX / ML2)
+    after = res.t[k_r:] - res.t[k_r]
+    np.testing.assert_allclose(res.x[0, k_r:], res.x[0, k_r] * np.exp(-c1 * after), atol=5e-3)
+    # (3.13)-(3.15): rho = m l^2 (-c1 x2 + g/l sin x1) - m l^2 K sign(sigma), with the correct sign (E04)
+    theta, omega = res.x
+    printed_law = ML2 * (-c1 * omega + P.g / P.l * np.sin(theta)) - ML2 * K * np.sign(res.sigma)
+    np.testing.assert_allclose(res.u, printed_law, atol=1e-12)
+
+
+def test_ismc_slides_from_t0_and_follows_the_nominal_pole_placement_response():
+    """z(0) = -sigma0(x(0)) gives sigma(0) = 0; the angle is python-control's nominal response."""
+    Ts, K = 1e-3, 5.0
+    poles = [-2.0, -3.0]
+    law = smclab.ISMC.from_poles(c=(2.0,), poles=poles, K=K)
+    np.testing.assert_allclose(np.sort(law.poles().real), np.sort(poles))
+    res = smclab.simulate(PEND, law, [1.0, 0.0], 5.0, Ts=Ts, disturbance=torque)
+    assert res.status.ok
+    assert res.sigma[0] == 0.0
+    assert np.max(np.abs(res.sigma)) <= 1.02 * Ts * (K + D_MAX / ML2)
+    A = np.array([[0.0, 1.0], [-6.0, -5.0]])          # (s + 2)(s + 3) = s^2 + 5 s + 6
+    nominal = control.initial_response(control.ss(A, [[0], [1]], [[1, 0]], 0), T=res.t,
+                                       X0=[1.0, 0.0])
+    theta_nominal = np.ravel(nominal.outputs)
+    ismc_error = np.max(np.abs(res.x[0] - theta_nominal))
+    assert ismc_error < 2e-3
+    # the same disturbance on SMC: a reaching phase and a different path
+    fos = smclab.simulate(PEND, smclab.FOSMC(c=(2.0,), K=K), [1.0, 0.0], 5.0, Ts=Ts,
+                          disturbance=torque)
+    assert abs(fos.sigma[0]) == pytest.approx(2.0)
+    assert np.max(np.abs(fos.x[0] - theta_nominal)) > 20 * ismc_error
+    # ISMC removes the reaching phase, not the chattering: once SMC slides, both switch alike
+    k_r = np.flatnonzero(np.sign(fos.sigma[1:]) != np.sign(fos.sigma[:-1]))[0] + 1
+    window = fos.t[-1] - fos.t[k_r]
+    chatter_smc = metrics.chattering_index(fos.t, fos.u, window=window)
+    chatter_ismc = metrics.chattering_index(res.t, res.u, window=window)
+    assert chatter_ismc == pytest.approx(chatter_smc, rel=0.1)
+    assert chatter_ismc > 0.5 * 2 * ML2 * K / Ts        # a jump of 2 m l^2 K at most samples
+
+
+# --------------------------------------------------------------------------
+# 3: STA and SSTA in the (sigma, sigma') plane
+# --------------------------------------------------------------------------
+
+K1, K3 = 1.0, 1.1
+
+
+def _sta():
+    return smclab.SuperTwisting(c=(), k=(K1, 0.0, K3, 0.0))
+
+
+@pytest.mark.parametrize("amp", [0.0, 0.25], ids=["unperturbed", "perturbed"])
+def test_sta_convergence_time_never_exceeds_the_lyapunov_bounds(amp):
+    w = 2.0
+    s0, ds0 = _ring(16)
+    s0, ds0 = np.r_[s0, 3 * s0], np.r_[ds0, 3 * ds0]
+    runs = phase.simulate_plane(_sta(), s0, ds0, 20.0, Ts=1e-3,
+                                disturbance=lambda t: amp * np.sin(w * t + 1.0))
+    T = runs.convergence_time(1e-2)
+    assert np.all(np.isfinite(T))
+    L = amp * w
+    for P_choice in ("moreno-osorio", "optimal"):
+        B = phase.sta_time_bound(s0, ds0, K1, K3, L, P=P_choice)
+        assert np.all(np.isfinite(B)), P_choice
+        assert np.all(T <= B), (P_choice, np.min(B - T))
+    assert np.all(T <= phase.sta_time_bound(s0, ds0, K1, K3, L, published=True))
+
+
+@pytest.mark.parametrize("mu", [2.0, 3.0, 5.0])
+def test_convergence_time_grows_as_sigma0_to_the_power_one_over_mu(mu):
+    """Homogeneity of degree -1 with weights (mu, mu - 1): T(sigma0, 0) ~ |sigma0|^(1/mu)."""
+    law = _sta() if mu == 2 else smclab.SmoothSuperTwisting(c=(), k=(K1, K3), mu=mu)
+    sweep = np.geomspace(0.1, 10.0, 7)
+    runs = phase.simulate_plane(law, np.r_[sweep, -sweep], 0.0, 15.0, Ts=1e-3)
+    T = runs.convergence_time(1e-2)
+    assert np.all(np.isfinite(T))
+    assert _slope(sweep, T[:7]) == pytest.approx(1 / mu, abs=0.02)
+    np.testing.assert_allclose(T[:7], T[7:], atol=2e-3)            # odd symmetry of the loop
+    # finite time: a three times larger target changes T little (an exponential tail with the
+    # rate 1/T would shorten it by T ln 3)
+    T_coarse = runs.convergence_time(3e-2)
+    assert np.all(T - T_coarse < 0.1 * T)
+
+
+def test_ssta_with_mu_2_is_sta_trajectory_for_trajectory():
+    s0, ds0 = _ring(8)
+    d = lambda t: 0.25 * np.sin(2 * t)       # noqa: E731
+    sta = phase.simulate_plane(_sta(), s0, ds0, 8.0, disturbance=d)
+    ssta = phase.simulate_plane(smclab.SmoothSuperTwisting(c=(), k=(K1, K3), mu=2.0), s0, ds0, 8.0,
+                                disturbance=d)
+    np.testing.assert_allclose(ssta.sigma, sta.sigma, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ssta.dsigma, sta.dsigma, rtol=0, atol=1e-12)
+
+
+def test_printed_3_19_with_mu_2_is_not_super_twisting():
+    """E08: with rho' on the left the loop is third order and, from sigma = 1, grows."""
+    printed = smclab.SmoothSuperTwisting(c=(), k=(K1, K3), mu=2.0, integrate_output=True)
+    runs = phase.simulate_plane(printed, [1.0], [0.0], 20.0)
+    late = runs.t > 15
+    assert np.max(np.abs(runs.sigma[0, late])) > 5.0
+    assert np.isinf(runs.convergence_time(1e-2))
+
+
+def test_only_mu_2_rejects_a_lipschitz_perturbation_exactly():
+    """STA: residual O(Ts^2) in sigma. SSTA mu > 2: z' vanishes at sigma = 0 and cannot follow -p'."""
+    d = lambda t: 0.25 * np.sin(2 * t)       # noqa: E731
+    residual = {}
+    for mu in (2.0, 3.0, 5.0):
+        law = smclab.SmoothSuperTwisting(c=(), k=(K1, K3), mu=mu)
+        runs = phase.simulate_plane(law, [1.0], [0.0], 12.0, disturbance=d)
+        residual[mu] = np.max(np.abs(runs.sigma[0, runs.t > 8]))
+    assert residual[2.0] < 1e-5
+    assert residual[3.0] > 1e-2 and residual[5.0] > residual[3.0]
+    # and it does not come from sampling: four times finer, the same residual
+    fine = phase.simulate_plane(smclab.SmoothSuperTwisting(c=(), k=(K1, K3), mu=3.0), [1.0], [0.0],
+                                12.0, Ts=2.5e-4, disturbance=d, record_every=4)
+    assert np.max(np.abs(fine.sigma[0, fine.t > 8])) == pytest.approx(residual[3.0], rel=0.05)
+
+
+# --------------------------------------------------------------------------
+# 4: FTSMC against the linear surface
+# --------------------------------------------------------------------------
+
+
+def test_fast_terminal_surface_reaches_zero_in_the_closed_form_time():
+    """On sigma = 0, S' = -alpha S - beta S^(p/q): |S| <= eps at
+    t = q/(alpha (q-p)) ln((alpha |S0|^((q-p)/q) + beta) / (alpha eps^((q-p)/q) + beta)),
+    and the linear surface S' = -alpha S needs ln(|S0|/eps)/alpha."""
+    alpha, beta, p, q, K, Ts, eps = 1.0, 1.0, 3, 5, 5.0, 1e-3, 1e-2
+    S0 = np.array([0.1, 1.0, 5.0])
+    r = (q - p) / q
+    x0 = np.vstack([S0, -alpha * S0 - beta * S0 ** (p / q)])        # on the surface
+    law = smclab.FTSMC(c=(), alpha=alpha, beta=beta, p=p, q=q, K=K)
+    res = smclab.simulate(PEND, law, x0, 8.0, Ts=Ts, disturbance=torque)
+    assert np.all(res.ok)
+    t_hit = res.t[np.argmax(np.abs(res.x[0]) <= eps, axis=1)]
+    expected = q / (alpha * (q - p)) * np.log((alpha * S0 ** r + beta) / (alpha * eps ** r + beta))
+    np.testing.assert_allclose(t_hit, expected, atol=0.05)
+    t_zero = q / (alpha * (q - p)) * np.log((alpha * S0 ** r + beta) / beta)
+    after = res.t[None, :] > t_zero[:, None] + 0.2
+    assert np.max(np.abs(res.x[0][after])) < 1e-3                    # it stays at (sampled) zero
+
+    lin = smclab.simulate(PEND, smclab.FOSMC(c=(alpha,), K=K), np.vstack([S0, -alpha * S0]), 8.0,
+                          Ts=Ts, disturbance=torque)
+    t_lin = lin.t[np.argmax(np.abs(lin.x[0]) <= eps, axis=1)]
+    np.testing.assert_allclose(t_lin, np.log(S0 / eps) / alpha, rtol=0.08)
+    assert np.all(t_lin > 2 * t_hit)
+    # exponential, not finite-time: the linear error is still S0 exp(-alpha t) where FTSMC is at zero
+    k = np.searchsorted(lin.t, t_zero)
+    np.testing.assert_allclose(lin.x[0, np.arange(3), k], S0 * np.exp(-alpha * lin.t[k]), rtol=0.1)
+
+
+def test_the_singular_term_is_tamed_by_the_floor_only_when_q_exceeds_2p():
+    """On the surface (p/q) |S|^(p/q - 1) S' ~ |S|^(2p/q - 1): unbounded iff q > 2p."""
+    def peak(p, q, floor):
+        law = smclab.FTSMC(c=(), alpha=1.0, beta=1.0, p=p, q=q, K=5.0, s_floor=floor)
+        res = smclab.simulate(PEND, law, [1.0, 0.0], 6.0, Ts=1e-3, disturbance=torque)
+        assert res.status.ok
+        return np.max(np.abs(res.u[res.t > 3]))
+    switching = ML2 * 5.0
+    assert peak(1, 3, 1e-6) > 5 * peak(1, 3, 1e-2)
+    assert peak(1, 3, 1e-2) < 1.5 * switching
+    assert peak(3, 5, 1e-6) < 1.5 * switching
+
+
+# --------------------------------------------------------------------------
+# 5: sampling
+# --------------------------------------------------------------------------
+
+
+def test_sliding_accuracy_slopes_on_the_pendulum():
+    """Levant (1993): max |sigma| = O(Ts) for SMC, O(Ts^2) for STA; SMC's chattering ~ 1/Ts."""
+    phases = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    x0 = np.tile([[1.0], [0.0]], phases.size)
+    Ts_values = np.array([2.5e-4, 5e-4, 1e-3, 2e-3])
+    acc = {"SMC": [], "STA": []}
+    chat = {"SMC": [], "STA": []}
+    for h in Ts_values:
+        for name, law in (("SMC", smclab.FOSMC(c=(2.0,), K=5.0)),
+                          ("STA", smclab.SuperTwisting(c=(2.0,), k=(3.0, 0, 4.0, 0)))):
+            res = smclab.simulate(PEND, law, x0, 4.0, Ts=h,
+                                  disturbance=lambda t: 0.2 + 0.2 * np.sin(2 * t + phases))
+            assert np.all(res.ok)
+            acc[name].append(np.max(metrics.sigma_accuracy(res.t, res.sigma, window=1.5)))
+            chat[name].append(np.mean(metrics.chattering_index(res.t, res.u, window=1.5)))
+    assert _slope(Ts_values, acc["SMC"]) == pytest.approx(1.0, abs=0.1)
+    assert _slope(Ts_values, acc["STA"]) == pytest.approx(2.0, abs=0.15)
+    assert _slope(Ts_values, chat["SMC"]) == pytest.approx(-1.0, abs=0.1)
+    assert max(chat["STA"]) < 1e-2 * min(chat["SMC"])
+
+
+# --------------------------------------------------------------------------
+# The notebook's JSON results
+# --------------------------------------------------------------------------
+
+NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "03_sliding_mode_fundamentals.ipynb"
+
+
+@pytest.mark.skipif(not NOTEBOOK.exists(), reason="notebook not present")
+def test_notebook_writes_the_promised_results(tmp_path):
+    """A short report run (reduced horizons) writes the keys the issue promises, with sane values."""
+    from smclab import report
+
+    params = {"T_plane": 8.0, "ring_n": 6, "sweep_n": 4, "ssta_k": [[1.0, 1.1]], "ssta_mu": [2.0, 3.0],
+              "T_ft": 4.0, "ft_n": 3, "Ts_list": [0.0005, 0.001, 0.002], "T_pend": 3.0}
+    resolved = report.resolve_parameters([NOTEBOOK], overrides=params)[NOTEBOOK]
+    result = report.run_notebook(NOTEBOOK, tmp_path, resolved, progress=False)
+    assert result.status == "ok", result.error
+    data = json.loads((tmp_path / f"{NOTEBOOK.stem}.json").read_text())
+    assert {"accuracy_slope_fosmc", "accuracy_slope_sta", "sta_convergence", "ssta_convergence",
+            "chattering_index", "ftsmc", "ismc", "smc", "sampling"} <= set(data)
+    assert data["accuracy_slope_fosmc"] == pytest.approx(1.0, abs=0.15)
+    assert data["accuracy_slope_sta"] == pytest.approx(2.0, abs=0.3)
+    conv = data["sta_convergence"]
+    assert len(conv["ring_times"]) == 6
+    for name, bound in conv["bounds"].items():
+        measured = conv["ring_times_perturbed"] if "L$" in name else conv["ring_times"]
+        assert all(b is None or m <= b for m, b in zip(measured, bound)), name
+    assert set(data["ssta_convergence"]) == {"mu=2", "mu=3"}
+    assert data["chattering_index"]["fosmc_sliding"] > 100 * max(data["chattering_index"]["sta_Ts_list"])
+    assert data["ismc"]["sigma0"] == 0.0
