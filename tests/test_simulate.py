@@ -257,3 +257,18 @@ def test_the_same_laws_balance_the_inertia_wheel_pendulum(law):
     res = smclab.simulate(smclab.InertiaWheelPendulum(), law, [0.2, 0, 0, 0], 10.0)
     assert res.status.ok
     assert abs(res.x[0, -1]) < 1e-3 and abs(res.x[1, -1]) < 1e-2
+
+
+def test_ismc_started_from_z0_zero_as_printed_in_335_has_a_reaching_phase():
+    """(3.35) starts the integral term at z(0) = 0: then sigma(0) = sigma0(e(0))."""
+    c = (1.2, 1.2, 0.11)
+    law = smclab.ISMC.from_poles(c=c, poles=[-1, -2, -3, -4], K=5, reference=R_D)
+    printed = law.with_initial_state(z=0.0)
+    assert law.initial == {} and printed.initial == {"z": 0.0}
+    res = smclab.simulate(smclab.BallBeam(), printed, X0, 2.0)
+    sigma0 = c[0] * (X0[0] - R_D)                 # the ball starts at rest, beam level
+    assert res.sigma[0] == pytest.approx(sigma0)
+    reach = np.argmax(np.abs(res.sigma) < 0.01)
+    assert reach > 0 and res.t[reach] == pytest.approx(sigma0 / 5, rel=0.1)   # |sigma'| = K
+    with pytest.raises(ValueError, match=r"no internal state\(s\) \['w'\]; it has \['z'\]"):
+        law.with_initial_state(w=1.0)
