@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["settling_time", "rise_time", "overshoot", "steady_state_error", "iae", "ise",
-           "energy", "chattering_index", "sigma_accuracy", "tracking_metrics"]
+           "energy", "chattering_index", "chattering_amplitude", "sigma_accuracy",
+           "harmonic_fit", "tracking_metrics", "piecewise_metrics"]
 
 
 def _prepare(t, y):
@@ -131,6 +132,48 @@ def chattering_index(t, u, window=None):
     return (np.sum(np.abs(np.diff(us, axis=-1)), -1) / (ts[-1] - ts[0]))[()]
 
 
+def chattering_amplitude(t, u, window=None, smooth=0.1):
+    """Half the 1-99 % peak-to-peak of ``u`` about its moving average.
+
+    This is the "+-0.07" kind of number read off a zoomed control plot
+    (Fig. 4.14): the moving average over ``smooth`` seconds removes the
+    slow part of the control, and percentiles ignore isolated spikes.
+
+    Parameters
+    ----------
+    window : float, optional
+        Measure over the last ``window`` seconds (default: whole response).
+    smooth : float, default 0.1
+        Length (s) of the moving average.
+    """
+    t, u = _prepare(t, u)
+    dt = float(np.median(np.diff(t)))
+    n = max(1, int(round(smooth / dt)))
+    kernel = np.ones(n) / n
+    fast = u - np.apply_along_axis(np.convolve, -1, u, kernel, mode="same")
+    sel = _window(t, window) & (t <= t[-1] - smooth) & (t >= t[0] + smooth)
+    hi = np.percentile(fast[..., sel], 99, axis=-1)
+    lo = np.percentile(fast[..., sel], 1, axis=-1)
+    return (0.5 * (hi - lo))[()]
+
+
+def harmonic_fit(t, y, omega):
+    """Least-squares ``y ~ offset + amplitude sin(omega t + phase)``.
+
+    Returns
+    -------
+    amplitude, phase, offset : float
+        Phase in radians. Dividing by a sinusoidal reference's amplitude and
+        subtracting its phase gives the loop's gain and lag at ``omega``.
+    """
+    t, y = _prepare(t, y)
+    if np.ndim(y) != 1:
+        raise ValueError("harmonic_fit: pass one run (a 1-D signal)")
+    basis = np.stack([np.sin(omega * t), np.cos(omega * t), np.ones_like(t)], axis=1)
+    a, b, offset = np.linalg.lstsq(basis, y, rcond=None)[0]
+    return float(np.hypot(a, b)), float(np.arctan2(b, a)), float(offset)
+
+
 def sigma_accuracy(t, sigma, window=None):
     """Steady-state sliding accuracy ``max |sigma|`` over the last ``window`` s
     (default: last 10 % of the response)."""
@@ -175,3 +218,46 @@ def tracking_metrics(result, target=None, window=None):
         "chattering_index": float(chattering_index(t, result.u, window)),
         "sigma_accuracy": float(sigma_accuracy(t, result.sigma, window)),
     }
+
+
+def piecewise_metrics(result, times, levels, band=0.02, window=2.0):
+    """Settling time, overshoot and steady-state error of each step of a
+    piecewise-constant reference (the square wave (4.55)).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A single run that finished.
+    times, levels : sequence of float
+        Switching times and levels, as given to :class:`smclab.Piecewise`.
+    band : float, default 0.02
+        Settling band as a fraction of each step.
+    window : float, default 2.0
+        Steady-state window (s) at the end of each step.
+
+    Returns
+    -------
+    list of dict
+        One per step that lies inside the response: ``from``, ``to``,
+        ``settling_time`` (from the step's start), ``overshoot_pct``,
+        ``steady_state_error``.
+    """
+    if result.n_runs is not None:
+        raise ValueError("piecewise_metrics: pass one run (result.run(i)) of a batch")
+    if not result.status.ok:
+        raise ValueError(f"piecewise_metrics: the run was stopped ({result.status})")
+    edges = [*times, result.t[-1] + result.Ts]
+    steps = []
+    for i, level in enumerate(levels):
+        sel = (result.t >= edges[i]) & (result.t < edges[i + 1])
+        if sel.sum() < 2:
+            continue
+        t, y = result.t[sel], result.y[sel]
+        y0 = float(y[0])
+        steps.append({
+            "from": y0, "to": float(level),
+            "settling_time": float(settling_time(t, y, level, band=band, y0=y0)),
+            "overshoot_pct": float(overshoot(t, y, level, y0=y0)),
+            "steady_state_error": float(steady_state_error(t, y, level, window=window)),
+        })
+    return steps

@@ -74,3 +74,28 @@ def test_tracking_metrics_of_a_simulation():
                       "iae", "energy", "chattering_index", "sigma_accuracy"}
     assert 0 < m["rise_time"] < m["settling_time"] < 10
     assert m["steady_state_error"] < 1e-4
+
+
+def test_chattering_amplitude_of_a_switching_signal_on_a_slow_trend():
+    t = np.arange(0, 5 + 1e-9, 1e-3)
+    u = 0.3 * np.sin(0.5 * t) + 0.07 * (-1.0) ** np.arange(t.size)
+    assert metrics.chattering_amplitude(t, u) == pytest.approx(0.07, rel=0.02)
+    assert metrics.chattering_amplitude(t, 0.3 * np.sin(0.5 * t)) < 1e-4
+
+
+def test_harmonic_fit_recovers_gain_and_lag():
+    t = np.linspace(0, 20, 4001)
+    amp, phase, offset = metrics.harmonic_fit(t, 0.2 + 0.134 * np.sin(t - 0.95), 1.0)
+    assert (amp, phase, offset) == pytest.approx((0.134, -0.95, 0.2), rel=1e-9)
+
+
+def test_piecewise_metrics_per_step():
+    law = smclab.PolePlacement.from_poles([-2, -2.5, -3, -3.5],
+                                          reference=smclab.Piecewise([0, 8], [0.25, 0.15]))
+    res = smclab.simulate(smclab.BallBeam(), law, [0.3, 0, 0, 0], 16.0)
+    steps = metrics.piecewise_metrics(res, [0, 8], [0.25, 0.15])
+    assert [s["to"] for s in steps] == [0.25, 0.15]
+    assert steps[0]["from"] == pytest.approx(0.3) and steps[1]["from"] == pytest.approx(0.25, abs=1e-3)
+    # the nominal loop is linear: both steps settle in the same time
+    assert steps[0]["settling_time"] == pytest.approx(steps[1]["settling_time"], abs=0.05)
+    assert all(s["steady_state_error"] < 1e-3 for s in steps)
