@@ -12,9 +12,10 @@ simulator, metrics and plots. The public names are importable from here::
     res = smclab.simulate(plant, law, [0.4, 0, 0, 0], t_final=15.0, Ts=1e-3)
 """
 
+from . import metrics, plots, sensors
 from .data import DataFileError
-from .laws import (FOSMC, FTSMC, ISMC, Law, PolePlacement, SmoothSuperTwisting,
-                   SuperTwisting, chain_of_integrators, place_gains)
+from .laws import (FOSMC, FTSMC, ISMC, CascadeISMC, CascadeModel, Law, PolePlacement,
+                   SmoothSuperTwisting, SuperTwisting, chain_of_integrators, place_gains)
 from .models import BallBeam, InertiaWheelPendulum, Integrator, Model, Pendulum
 from .normal_form import NormalForm
 from .params import BallBeamParams, InertiaWheelParams, PendulumParams
@@ -28,7 +29,8 @@ __all__ = [
     "BallBeamParams", "PendulumParams", "InertiaWheelParams", "DataFileError",
     "NormalForm",
     "Law", "FOSMC", "SuperTwisting", "SmoothSuperTwisting", "ISMC", "FTSMC",
-    "PolePlacement", "place_gains", "chain_of_integrators",
+    "PolePlacement", "place_gains", "chain_of_integrators", "CascadeISMC", "CascadeModel",
+    "metrics", "plots", "sensors",
     "Constant", "Piecewise", "Sinusoid",
     "simulate", "SimulationResult", "RunStatus", "SimulationError",
 ]

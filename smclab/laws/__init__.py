@@ -1,11 +1,12 @@
 """Sliding-mode control laws, one file per family, all on the canonical form (5.3)."""
 
-from .base import Law
+from .base import Law, SurfaceLaw
+from .cascade import CascadeForm, CascadeISMC, CascadeModel
 from .fosmc import FOSMC
 from .ftsmc import FTSMC
 from .ismc import ISMC
 from .linear import PolePlacement, chain_of_integrators, place_gains
 from .super_twisting import SmoothSuperTwisting, SuperTwisting
 
-__all__ = ["Law", "FOSMC", "SuperTwisting", "SmoothSuperTwisting", "ISMC", "FTSMC",
+__all__ = ["Law", "SurfaceLaw", "CascadeForm", "CascadeISMC", "CascadeModel", "FOSMC", "SuperTwisting", "SmoothSuperTwisting", "ISMC", "FTSMC",
            "PolePlacement", "chain_of_integrators", "place_gains"]

@@ -1,0 +1,105 @@
+r"""Laws exactly as the thesis prints them, where that differs from what works.
+
+Kept so that a notebook can show what a printed equation does. Nothing here
+is a recommended design; each class says which erratum it reproduces and
+what goes wrong.
+
+* :class:`PrintedISMC` - the integral term (4.51)/(5.47) with the control
+  (4.52)/(5.48) (erratum E11).
+* :class:`PrintedCascadeISMC` - Case 1, (4.15)-(4.20) as printed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .cascade import CascadeTerms
+from .common import surface
+from .ismc import ISMC
+
+__all__ = ["PrintedISMC", "PrintedCascadeISMC"]
+
+
+class PrintedISMC(ISMC):
+    r"""ISMC with the printed integral term (4.51), **not** a working design.
+
+    .. math::
+        \dot z = -c_1\xi_2 + c_2\xi_3 + c_3\xi_4 - \varphi - \gamma\rho_0
+
+    (written on the tracking errors), with ``z(0) = -sigma0(0)`` and the
+    control (4.52) of :class:`~smclab.laws.ismc.ISMC`. Then
+
+    .. math::
+        \dot\sigma = 2c_2 e_3 + 2c_3 e_4 + (1 - \gamma)\rho_0 - \varphi
+                     - K\,\mathrm{sign}\,\sigma + \gamma\Delta ,
+
+    so ``sigma`` leaves zero as soon as the bracket exceeds ``K``; on the
+    ball and beam ``rho0`` alone is hundreds of times ``K`` at the start of
+    the square wave. The nominal input still acts (``e4' = rho0 -
+    K sign sigma``), so the loop tracks, but not in sliding mode (E11).
+    """
+
+    name = "ISMC (printed 4.51)"
+
+    def evaluate(self, e, phi, gamma, r_n):
+        u, sigma, _ = super().evaluate(e, phi, gamma, r_n)
+        rho0 = -self.k0 @ e
+        c1, c2, c3 = self.c
+        z_rate = -c1 * e[1] + c2 * e[2] + c3 * e[3] - phi - gamma * rho0
+        return u, sigma, {"z": z_rate}
+
+
+class PrintedCascadeISMC(ISMC):
+    r"""Case 1 as printed, (4.15)-(4.20), **not** a working design.
+
+    On the coordinates (4.14), with the pieces of ``e4' = F + a rho`` from a
+    :class:`~smclab.laws.cascade.CascadeModel` built with ``terms=True``:
+
+    .. math::
+        \dot z &= -c_1 e_2 - c_2 e_3 - c_3 e_4 - F_\text{rest}
+                  - \frac{\partial f_1}{\partial x_3}\,\beta_z\,\rho_0 \qquad (4.18)\\
+        \rho &= \rho_0 - \Big(\frac{\partial f_1}{\partial x_3} b\Big)^{-1}
+                \Big(\frac{\partial f_1}{\partial x_3} f_2 + K\,\mathrm{sign}\,\sigma\Big)
+                \qquad (4.20)
+
+    where (4.18)'s time-derivative terms are read as ``F_rest``, the drift of
+    ``e4`` that (4.19) does not compensate (the only reading in which ``z``
+    is computable from the state), and ``beta_z = 1`` as printed or
+    ``beta_z = b`` with ``b_in_z=True`` (the factor (4.17) calls for). Then
+
+    .. math::
+        \dot\sigma = \frac{\partial f_1}{\partial x_3}(b - \beta_z)\rho_0
+                     - K\,\mathrm{sign}\,\sigma, \qquad
+        \dot e_4 = F_\text{rest} + a\rho_0 - K\,\mathrm{sign}\,\sigma .
+
+    As printed, ``sigma`` does not stay at zero; with the missing ``b``
+    restored it does, but the sliding dynamics are ``e4' = F_rest + a rho0``
+    instead of ``e4' = rho0``: for the ball and beam ``a = gamma < 0`` turns
+    the pole-placement feedback positive.
+
+    Parameters
+    ----------
+    c, k0, K, reference, strict
+        As for :class:`~smclab.laws.ismc.ISMC`.
+    b_in_z : bool, default False
+        Use ``-(df1/dx3) b rho0`` in (4.18) instead of the printed
+        ``-(df1/dx3) rho0``.
+    """
+
+    name = "ISMC case 1 (printed 4.18-4.20)"
+
+    def __init__(self, c, k0, K, reference=0.0, strict=True, b_in_z=False):
+        super().__init__(c, k0, K, reference=reference, strict=strict)
+        self.b_in_z = bool(b_in_z)
+
+    def evaluate(self, e, phi, gamma, r_n):
+        if not isinstance(phi, CascadeTerms):
+            raise TypeError("PrintedCascadeISMC needs the pieces of F: simulate with "
+                            "controller_model=CascadeModel(plant, terms=True)")
+        sigma0, known = surface(self.c, e)
+        rho0 = -self.k0 @ e
+        sigma = sigma0 + self.state["z"]
+        u = rho0 - (phi.f1_x3 * phi.f2 + self.K * np.sign(sigma)) / phi.a
+        beta_z = phi.b if self.b_in_z else 1.0
+        z_rate = -known - phi.F_rest - phi.f1_x3 * beta_z * rho0
+        return u, sigma, {"z": z_rate}

@@ -1,0 +1,471 @@
+"""Measurement chains for the sampled-data simulator: what the rig's controller sees.
+
+:func:`smclab.simulate` calls ``sensor.reset(t0, x0)`` once and then
+``sensor(t_k, x_k)`` at every sample instant ``t_k = t0 + k Ts``; the law
+receives the returned state instead of the true one. The classes here model
+the GoogolTech GBB1004 set-up of thesis Section 4.5:
+
+* :class:`Quantizer` - the ball position read on a grid of the rig's
+  resolution (the text states an accuracy of +-1 mm);
+* :class:`BackwardDifference` - velocities from the first difference of the
+  sampled positions, what Simulink's *Derivative* block computes at a fixed
+  step (the thesis' velocity source);
+* :class:`LevantDifferentiator` - Levant's first-order robust exact
+  differentiator (RED), discretised at the sample period, a better
+  velocity source for quantised positions;
+* :class:`GaussianNoise` - seeded additive noise, for experiments;
+* :class:`Chain` (or ``a >> b``) - stages applied in order, e.g.
+  ``Quantizer(1e-3) >> BackwardDifference(2e-3)``.
+
+Every stage works on one run (``x`` of shape ``(n,)``) or a batch
+(``(n, N)``), never modifies its input, and is deterministic: the same
+calls give the same outputs (the noise stage reseeds on :meth:`Sensor.reset`).
+
+References
+----------
+A. Levant, "Robust exact differentiation via sliding mode technique",
+Automatica 34(3), 379-384, 1998.
+
+A. Levant, "Higher-order sliding modes, differentiation and output-feedback
+control", International Journal of Control 76(9-10), 924-941, 2003.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+__all__ = ["Sensor", "ExactState", "Quantizer", "GaussianNoise", "BackwardDifference",
+           "LevantDifferentiator", "Chain", "rig_sensor"]
+
+
+# -- argument checking ----------------------------------------------------------------
+def _positive(owner, name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{owner}: {name} = {value!r} must be a number")
+    value = float(value)
+    if not np.isfinite(value) or value <= 0:
+        raise ValueError(f"{owner}: {name} = {value!r} must be a positive finite number")
+    return value
+
+
+def _indices(owner, name, index):
+    items = (index,) if isinstance(index, (numbers.Integral, np.integer)) else tuple(index)
+    if not items:
+        raise ValueError(f"{owner}: {name} = {index!r} must name at least one state")
+    for i in items:
+        if isinstance(i, bool) or not isinstance(i, (numbers.Integral, np.integer)) or i < 0:
+            raise ValueError(f"{owner}: {name} = {index!r} must hold state indices >= 0")
+    if len(set(items)) != len(items):
+        raise ValueError(f"{owner}: {name} = {index!r} repeats a state index")
+    return tuple(int(i) for i in items)
+
+
+def _pairs(owner, pairs):
+    try:
+        pairs = tuple((int(p), int(v)) for p, v in pairs)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}: pairs = {pairs!r} must be a sequence of "
+                         "(position index, velocity index) pairs") from None
+    flat = [i for pair in pairs for i in pair]
+    if not pairs or min(flat) < 0 or len(set(flat)) != len(flat):
+        raise ValueError(f"{owner}: pairs = {pairs!r} must be non-empty, with distinct "
+                         "state indices >= 0")
+    return pairs
+
+
+def _per_pair(owner, name, value, n):
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if arr.ndim != 1 or arr.size not in (1, n):
+        raise ValueError(f"{owner}: {name} = {value!r} must be a number or one value per "
+                         f"pair ({n})")
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ValueError(f"{owner}: {name} = {value!r} must be positive and finite")
+    return np.broadcast_to(arr, (n,)).copy()
+
+
+def _state(owner, x, needed):
+    x = np.asarray(x, dtype=float)
+    if x.ndim not in (1, 2):
+        raise ValueError(f"{owner}: the state must have shape (n,) or (n, N), got {x.shape}")
+    if needed >= x.shape[0]:
+        raise ValueError(f"{owner}: uses state index {needed}, but the state has only "
+                         f"{x.shape[0]} components")
+    return x
+
+
+# -- the stages -------------------------------------------------------------------------
+class Sensor:
+    """Base class of the measurement stages.
+
+    A stage maps the state it receives at a sample instant to the state the
+    next stage (or the controller) sees. Subclasses implement
+    :meth:`measure`; stateful ones also :meth:`reset`.
+    """
+
+    def reset(self, t, x):
+        """Forget everything measured before ``t`` (called once, before the first sample)."""
+
+    def measure(self, t, x):
+        """The measured state at sample time ``t`` from the incoming state ``x``."""
+        raise NotImplementedError
+
+    def __call__(self, t, x):
+        return self.measure(float(t), x)
+
+    def __rshift__(self, other):
+        """``a >> b``: apply ``a`` first, then ``b``."""
+        if not isinstance(other, Sensor):
+            return NotImplemented
+        return Chain(self, other)
+
+
+class ExactState(Sensor):
+    """The true state, unchanged (what :func:`smclab.simulate` uses without a sensor)."""
+
+    def measure(self, t, x):
+        return np.array(x, dtype=float)
+
+    def __repr__(self):
+        return "ExactState()"
+
+
+class Quantizer(Sensor):
+    """Round some state components to a grid, as an A/D converter or encoder does.
+
+    ``x_i -> step * round(x_i / step)`` (mid-tread quantiser): the reading
+    is a multiple of ``step`` and its error at most ``step / 2``.
+
+    Parameters
+    ----------
+    step : float or sequence of float
+        Grid spacing, in the unit of the state (m for the ball position);
+        one value, or one per entry of ``index``.
+    index : int or sequence of int, default 0
+        The state components to quantise (0: the ball position ``r``).
+
+    Examples
+    --------
+    >>> q = Quantizer(1e-3)
+    >>> q(0.0, [0.28049, 0.1, 0.0, 0.0])[0]
+    np.float64(0.28)
+    """
+
+    def __init__(self, step, index=0):
+        self.index = _indices("Quantizer", "index", index)
+        steps = np.atleast_1d(np.asarray(step, dtype=float))
+        if steps.ndim != 1 or steps.size not in (1, len(self.index)):
+            raise ValueError(f"Quantizer: step = {step!r} must be a number or one value "
+                             f"per index {self.index}")
+        if not np.all(np.isfinite(steps)) or np.any(steps <= 0):
+            raise ValueError(f"Quantizer: step = {step!r} must be positive and finite")
+        self.step = np.broadcast_to(steps, (len(self.index),)).copy()
+
+    def measure(self, t, x):
+        y = _state("Quantizer", x, max(self.index)).copy()
+        for i, q in zip(self.index, self.step):
+            y[i] = q * np.round(y[i] / q)
+        return y
+
+    def __repr__(self):
+        return f"Quantizer(step={self.step.tolist()}, index={list(self.index)})"
+
+
+class GaussianNoise(Sensor):
+    """Add seeded, zero-mean Gaussian noise to some state components.
+
+    Parameters
+    ----------
+    std : float or sequence of float
+        Standard deviation(s), one or one per entry of ``index``.
+    index : int or sequence of int, default 0
+    seed : int, default 0
+        Seed of the generator, drawn afresh at every :meth:`reset`, so two
+        simulations with the same seed see the same noise.
+    """
+
+    def __init__(self, std, index=0, seed=0):
+        self.index = _indices("GaussianNoise", "index", index)
+        stds = np.atleast_1d(np.asarray(std, dtype=float))
+        if stds.ndim != 1 or stds.size not in (1, len(self.index)):
+            raise ValueError(f"GaussianNoise: std = {std!r} must be a number or one value "
+                             f"per index {self.index}")
+        if not np.all(np.isfinite(stds)) or np.any(stds < 0):
+            raise ValueError(f"GaussianNoise: std = {std!r} must be >= 0 and finite")
+        if isinstance(seed, bool) or not isinstance(seed, (numbers.Integral, np.integer)):
+            raise TypeError(f"GaussianNoise: seed = {seed!r} must be an integer")
+        self.std = np.broadcast_to(stds, (len(self.index),)).copy()
+        self.seed = int(seed)
+        self._rng = np.random.default_rng(self.seed)
+
+    def reset(self, t, x):
+        self._rng = np.random.default_rng(self.seed)
+
+    def measure(self, t, x):
+        y = _state("GaussianNoise", x, max(self.index)).copy()
+        for i, s in zip(self.index, self.std):
+            y[i] = y[i] + s * self._rng.standard_normal(np.shape(y[i]))
+        return y
+
+    def __repr__(self):
+        return f"GaussianNoise(std={self.std.tolist()}, index={list(self.index)}, seed={self.seed})"
+
+
+class _Differentiator(Sensor):
+    """What the velocity estimators share: pairs, the sample period, the clock."""
+
+    name = "differentiator"
+
+    def __init__(self, Ts, pairs, initial):
+        self.Ts = _positive(self.name, "Ts", Ts)
+        self.pairs = _pairs(self.name, pairs)
+        if initial not in ("zero", "exact"):
+            raise ValueError(f"{self.name}: initial = {initial!r} must be 'zero' or 'exact'")
+        self.initial = initial
+        self._t = None
+
+    def reset(self, t, x):
+        self._t = None
+
+    def _tick(self, t):
+        """True at the first call after reset; checks the calls come every Ts."""
+        first = self._t is None
+        if not first:
+            dt = t - self._t
+            if abs(dt - self.Ts) > 1e-9 * max(1.0, self.Ts) + 1e-12 * abs(t):
+                raise ValueError(
+                    f"{self.name}: called at t = {t:.6g} s, {dt:.6g} s after the previous "
+                    f"sample, but it was built for Ts = {self.Ts:g} s; give it the "
+                    "controller's sample period")
+        self._t = t
+        return first
+
+    def _incoming(self, x):
+        return _state(self.name, x, max(i for pair in self.pairs for i in pair)).copy()
+
+
+class BackwardDifference(_Differentiator):
+    """Velocities from the backward difference of the sampled positions.
+
+    ``v_k = (p_k - p_(k-1)) / Ts`` for each (position, velocity) pair: the
+    output of Simulink's Derivative block in a model run at the fixed step
+    ``Ts``. On a smooth signal its error is ``Ts/2 max|p''|`` (first order
+    in ``Ts``); on a position quantised with step ``q`` it jumps by ``q/Ts``
+    whenever the reading changes by one step (0.5 m/s for 1 mm at 2 ms).
+
+    Parameters
+    ----------
+    Ts : float
+        Sample period (s); the sensor must be called every ``Ts``.
+    pairs : sequence of (int, int), default ((0, 1), (2, 3))
+        (position index, velocity index): which measured velocities replace
+        which state components. The default suits the ball and beam
+        ``(r, r', beta, beta')``.
+    initial : {"zero", "exact"}, default "zero"
+        Velocity output at the first sample, when there is no previous
+        position: zero (as Simulink's block outputs) or the incoming value.
+    """
+
+    name = "BackwardDifference"
+
+    def __init__(self, Ts, pairs=((0, 1), (2, 3)), initial="zero"):
+        super().__init__(Ts, pairs, initial)
+        self._previous = None
+
+    def reset(self, t, x):
+        super().reset(t, x)
+        self._previous = None
+
+    def measure(self, t, x):
+        y = self._incoming(x)
+        first = self._tick(t)
+        positions = np.array([y[p] for p, _ in self.pairs])
+        for j, (p, v) in enumerate(self.pairs):
+            if first:
+                y[v] = 0.0 * y[v] if self.initial == "zero" else y[v]
+            else:
+                y[v] = (positions[j] - self._previous[j]) / self.Ts
+        self._previous = positions
+        return y
+
+    def __repr__(self):
+        return f"BackwardDifference(Ts={self.Ts:g}, pairs={list(self.pairs)})"
+
+
+class LevantDifferentiator(_Differentiator):
+    r"""Levant's first-order robust exact differentiator, discretised at ``Ts``.
+
+    For each (position, velocity) pair, with ``f`` the measured position,
+
+    .. math::
+        \dot z_0 = z_1 - \lambda_1 L^{1/2} |z_0 - f|^{1/2}\,\mathrm{sign}(z_0 - f),
+        \qquad \dot z_1 = -\lambda_0 L\,\mathrm{sign}(z_0 - f),
+
+    integrated with forward Euler over each sample period (Levant 1998,
+    Eq. (4); the gains are those recommended in Levant 2003). If
+    ``|f''| <= L``, ``z_1`` converges in finite time to ``f'`` exactly in
+    continuous time; sampled at ``Ts`` the error is of order ``L Ts``, and
+    with a measurement error bounded by ``eps`` (quantisation: ``eps = q/2``)
+    of order ``(L eps)^{1/2}`` - far below the ``q/Ts`` jumps of a
+    backward difference when ``eps`` is small.
+
+    The velocity reported at ``t_k`` is ``z_1`` after the update that used
+    the sample ``f_k``.
+
+    Parameters
+    ----------
+    Ts : float
+        Sample period (s); the sensor must be called every ``Ts``.
+    L : float or sequence of float
+        Bound on ``|f''|`` for each pair (m/s^2 for the ball, rad/s^2 for
+        the beam). Too small and ``z_1`` cannot follow the signal; larger
+        values converge faster but pass more noise.
+    pairs : sequence of (int, int), default ((0, 1), (2, 3))
+        (position index, velocity index), as in :class:`BackwardDifference`.
+    lambdas : (float, float), default (1.5, 1.1)
+        ``(lambda_1, lambda_0)``; Levant 2003 recommends 1.5 and 1.1.
+    initial : {"zero", "exact"}, default "zero"
+        ``z_1`` at the first sample: zero or the incoming velocity; ``z_0``
+        starts at the first measured position.
+    """
+
+    name = "LevantDifferentiator"
+
+    def __init__(self, Ts, L, pairs=((0, 1), (2, 3)), lambdas=(1.5, 1.1), initial="zero"):
+        super().__init__(Ts, pairs, initial)
+        self.L = _per_pair(self.name, "L", L, len(self.pairs))
+        lam = np.asarray(lambdas, dtype=float)
+        if lam.shape != (2,) or not np.all(np.isfinite(lam)) or np.any(lam <= 0):
+            raise ValueError(f"{self.name}: lambdas = {lambdas!r} must be two positive numbers")
+        self.lambdas = (float(lam[0]), float(lam[1]))
+        self._z = None
+
+    def reset(self, t, x):
+        super().reset(t, x)
+        self._z = None
+
+    def measure(self, t, x):
+        y = self._incoming(x)
+        first = self._tick(t)
+        lam1, lam0 = self.lambdas
+        if first:
+            self._z = [[np.array(y[p], dtype=float),
+                        0.0 * y[v] if self.initial == "zero" else np.array(y[v], dtype=float)]
+                       for p, v in self.pairs]
+        for j, (p, v) in enumerate(self.pairs):
+            z0, z1 = self._z[j]
+            L = self.L[j]
+            err = z0 - y[p]
+            s = np.sign(err)
+            z0 = z0 + self.Ts * (z1 - lam1 * np.sqrt(L * np.abs(err)) * s)
+            z1 = z1 - self.Ts * lam0 * L * s
+            self._z[j] = [z0, z1]
+            y[v] = z1
+        return y
+
+    def __repr__(self):
+        return (f"LevantDifferentiator(Ts={self.Ts:g}, L={self.L.tolist()}, "
+                f"pairs={list(self.pairs)}, lambdas={self.lambdas})")
+
+
+class Chain(Sensor):
+    """Stages applied in order: the output of one is the input of the next.
+
+    Parameters
+    ----------
+    *stages : Sensor
+        At least one. ``Chain(a, b)`` equals ``a >> b``.
+
+    Examples
+    --------
+    >>> chain = Quantizer(1e-3) >> BackwardDifference(2e-3)
+    >>> chain.reset(0.0, [0.28, 0.0, 0.0, 0.0])
+    >>> [float(v) for v in chain(0.0, [0.2804, 0.0, 0.0, 0.0])]
+    [0.28, 0.0, 0.0, 0.0]
+    >>> round(float(chain(0.002, [0.2807, 0.0, 0.0, 0.0])[1]), 6)
+    0.5
+    """
+
+    def __init__(self, *stages):
+        if not stages:
+            raise ValueError("Chain: give at least one stage")
+        flat = []
+        for s in stages:
+            if not isinstance(s, Sensor):
+                raise TypeError(f"Chain: {s!r} is not a Sensor")
+            flat.extend(s.stages if isinstance(s, Chain) else [s])
+        self.stages = tuple(flat)
+
+    def reset(self, t, x):
+        for s in self.stages:
+            s.reset(t, x)
+
+    def measure(self, t, x):
+        y = np.array(x, dtype=float)
+        for s in self.stages:
+            y = s.measure(t, y)
+        return y
+
+    def __repr__(self):
+        return " >> ".join(repr(s) for s in self.stages)
+
+
+_VELOCITY = ("backward", "levant", "exact")
+
+
+def rig_sensor(velocity="backward", *, Ts, resolution, angle_resolution=None, L=(1.0, 1.0),
+               pairs=((0, 1), (2, 3))):
+    """The GBB1004's measurement chain: quantised positions, estimated velocities.
+
+    Parameters
+    ----------
+    velocity : {"backward", "levant", "exact"} or sequence of them
+        How each pair's velocity is obtained: ``"backward"``,
+        :class:`BackwardDifference` (the thesis' Simulink derivative block);
+        ``"levant"``, :class:`LevantDifferentiator`; ``"exact"``, the true
+        velocity. One choice for all pairs, or one per pair.
+    Ts : float
+        Controller sample period (s).
+    resolution : float or None
+        Ball-position grid (m); 0 or None leaves it exact.
+    angle_resolution : float or None
+        Beam-angle grid (rad); 0 or None (default) leaves it exact.
+    L : float or sequence of float, default (1, 1)
+        Levant differentiator's bounds on ``|r''|`` (m/s^2) and
+        ``|beta''|`` (rad/s^2), one per pair; used by the "levant" pairs.
+    pairs : sequence of (int, int)
+        (position, velocity) indices; default the ball and beam's.
+
+    Returns
+    -------
+    Sensor
+
+    Examples
+    --------
+    >>> [type(s).__name__ for s in rig_sensor(("levant", "backward"), Ts=2e-3, resolution=1e-3).stages]
+    ['Quantizer', 'BackwardDifference', 'LevantDifferentiator']
+    """
+    pairs = _pairs("rig_sensor", pairs)
+    kinds = (velocity,) * len(pairs) if isinstance(velocity, str) else tuple(velocity)
+    if len(kinds) != len(pairs) or any(k not in _VELOCITY for k in kinds):
+        raise ValueError(f"rig_sensor: velocity = {velocity!r} must be one of {_VELOCITY} "
+                         f"or one of them per pair ({len(pairs)})")
+    Ls = _per_pair("rig_sensor", "L", L, len(pairs))
+    stages = []
+    steps = [(pairs[0][0], resolution)]
+    if len(pairs) > 1:
+        steps.append((pairs[1][0], angle_resolution))
+    for index, step in steps:
+        if step:
+            stages.append(Quantizer(step, index=index))
+    for kind, cls in (("backward", BackwardDifference), ("levant", LevantDifferentiator)):
+        chosen = [j for j, k in enumerate(kinds) if k == kind]
+        if not chosen:
+            continue
+        sub = tuple(pairs[j] for j in chosen)
+        if cls is BackwardDifference:
+            stages.append(BackwardDifference(Ts, sub))
+        else:
+            stages.append(LevantDifferentiator(Ts, Ls[chosen], sub))
+    return Chain(*stages) if stages else ExactState()

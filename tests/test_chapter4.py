@@ -1,0 +1,177 @@
+"""Chapter 4: facts the notebook 04_ismc_ball_beam relies on, checked against the
+thesis' tables and text and against formulas derived by hand, and the notebook's
+JSON results (run once, shortened, with non-default poles)."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import smclab
+from smclab import report as rp
+from smclab.data import errata, scenario
+from smclab.gains import gain_set
+
+ROOT = Path(__file__).resolve().parents[1]
+NB = ROOT / "notebooks" / "04_ismc_ball_beam.ipynb"
+RIG = scenario("rig")
+
+
+def routh_hurwitz(coeffs):
+    """Routh's criterion (no python-control), highest power first."""
+    a = [float(c) for c in coeffs]
+    rows = [a[0::2], a[1::2]]
+    width = len(rows[0])
+    rows = [r + [0.0] * (width - len(r)) for r in rows]
+    for _ in range(len(a) - 2):
+        r0, r1 = rows[-2], rows[-1]
+        if r1[0] == 0:
+            return False
+        rows.append([(r1[0] * r0[i + 1] - r0[0] * r1[i + 1]) / r1[0] for i in range(width - 1)] + [0.0])
+    return all(r[0] > 0 for r in rows[:len(a)])
+
+
+# -- facts of Chapter 4, without the notebook ------------------------------------------
+@pytest.mark.parametrize("table", ["4.2", "4.3", "4.4"])
+def test_surface_gains_are_hurwitz_only_with_indices_reversed(table):
+    """N3: s^3 + c3 s^2 + c2 s + c1 of the printed c is not Hurwitz, reversed it is."""
+    c = gain_set(table).law_arguments()["c"]
+    assert not routh_hurwitz([1, c[2], c[1], c[0]])
+    assert routh_hurwitz([1, c[0], c[1], c[2]])
+
+
+def test_switching_amplitude_of_the_ismc_is_K_over_gamma():
+    """N4: in sliding, rho of (4.54) swings by -K sign(sigma)/gamma around its average;
+    with gamma = -g/(T4 (m r^2 + T1)) at rest that is K T4 (m r^2 + T1)/g, not +-0.07."""
+    p = smclab.BallBeamParams.from_table()
+    gs = gain_set("4.4")
+    K = gs.values["K"]
+    law = smclab.ISMC.from_poles(c=gs.law_arguments()["c"], poles=[-1, -1.5, -2, -2.5], K=K,
+                                 reference=RIG["r_d"])
+    x0 = [RIG["r_d"], 0.0, 0.0, 0.0]
+    res = smclab.simulate(smclab.BallBeam(), law, x0, 2.0, Ts=RIG["Ts"],
+                          disturbance=lambda t: 0.1 + 0.2 * np.sin(2 * t))    # so that it must slide
+    u = res.u[res.t > 1.0]
+    predicted = K * p.T4 * (p.m * RIG["r_d"]**2 + p.T1) / p.g
+    assert 0.5 * np.ptp(u) == pytest.approx(predicted, rel=0.02)
+    assert predicted > 100 * RIG["chattering_amplitude"]
+
+
+def test_tracking_errors_of_4_53_filter_a_sinusoid_through_the_nominal_chain():
+    """N5: with e = (xi1 - r_d, xi2, xi3, xi4) the sliding loop is y = k1/p(s) r_d."""
+    gs = gain_set("4.3")
+    k = gs.law_arguments()["k0"]
+    A, w, offset = 0.1, 1.0, 0.2
+
+    def r_d(t):
+        return offset + A * np.sin(w * t)
+
+    res = smclab.simulate(smclab.BallBeam(), gs.make_law(reference=r_d), [offset, 0, 0, 0], 16.0)
+    assert res.status.ok
+    sel = res.t >= 8.0
+    basis = np.stack([np.sin(w * res.t[sel]), np.cos(w * res.t[sel]), np.ones(sel.sum())], 1)
+    a, b, _ = np.linalg.lstsq(basis, res.y[sel], rcond=None)[0]
+    s = 1j * w
+    H = k[0] / (s**4 + k[3] * s**3 + k[2] * s**2 + k[1] * s + k[0])
+    assert np.hypot(a, b) / A == pytest.approx(abs(H), rel=0.01)
+    assert np.arctan2(b, a) == pytest.approx(np.angle(H), abs=0.02)
+    assert abs(H) > 1.3 and np.degrees(np.angle(H)) < -50
+
+
+def test_printed_sinusoid_leaves_the_beam():
+    """E20: r_d = sin t, 1 m of amplitude, on a 0.4 m beam."""
+    sine = scenario("sinusoid")
+    law = gain_set("4.3").make_law(reference=smclab.Sinusoid(sine["amplitude"], sine["omega"]))
+    res = smclab.simulate(smclab.BallBeam(), law, [0.3, 0, 0, 0], 5.0)
+    assert res.status.code == "left domain" and "ball on the beam" in res.status.reason
+
+
+def test_T1_and_T2_of_4_43_are_not_dimensionally_homogeneous():
+    """N7: with the units of Table 4.1 the terms of T1 (and of T2) differ in dimension."""
+    from sympy.physics import units as u
+    si = [u.kilogram, u.meter, u.second, u.ampere]
+    R_m, J_m, C_m, C_b, d, L = (u.ohm, u.newton * u.meter * u.second**2, u.newton * u.meter / u.ampere,
+                                u.volt * u.second, u.meter, u.meter)
+    term1 = sp.simplify(u.convert_to(R_m * J_m * L / (C_m * C_b * d), si))
+    term2 = sp.simplify(u.convert_to(u.kilogram * u.meter**2, si))
+    assert term1 == u.second and term1 != term2
+    t2 = {sp.simplify(u.convert_to(x, si)) for x in (L / d * C_m * C_b / R_m, L / d * C_b,
+                                                     L / d * R_m * J_m / C_m)}
+    assert len(t2) == 3
+
+
+# -- the notebook's JSON results --------------------------------------------------------
+QUICK = {"poles": [-2.0, -2.5, -3.0, -3.5], "t_reach": 1.0, "t_square": 4.0, "t_sine": 4.0,
+         "t_twin": 4.0, "t_case1": 2.0, "mass_factors": [1.0], "animation_frames": 3}
+METRIC_KEYS = {"settling_time", "overshoot_pct", "steady_state_error", "energy", "chattering_index"}
+GAIN_SETS = {"Table 4.2 printed", "Table 4.2 reversed", "Table 4.3 printed", "Table 4.3 reversed",
+             "Table 4.4 printed", "Table 4.4 reversed", "pole-placed"}
+
+
+def test_parameters_cell_follows_the_pattern():
+    assert rp.lint_parameters(NB) == []
+    declared = rp.notebook_parameters(NB)
+    for name in ("poles", "place_method", "K", "d_offset", "d_amplitude", "Ts_sim", "twin_Ts",
+                 "position_step", "angle_step", "u_max", "sine_amplitude", "t_square", "t_twin",
+                 "results_path"):
+        assert name in declared, name
+
+
+@pytest.fixture(scope="module")
+def quick_results(tmp_path_factory):
+    out = tmp_path_factory.mktemp("chapter4")
+    result = rp.run_notebook(NB, out, QUICK, progress=False)
+    assert result.status == "ok", result.error
+    return json.loads((out / f"{NB.stem}.json").read_text())
+
+
+def test_results_hold_poles_hurwitz_and_metrics_per_gain_set(quick_results):
+    sets = quick_results["gain_sets"]
+    assert set(sets) == GAIN_SETS
+    for name, entry in sets.items():
+        k = np.asarray(entry["k0"], dtype=float)
+        poles = np.array([complex(re, im) for re, im in entry["poles"]])
+        assert poles.size == 4
+        np.testing.assert_allclose(np.real(np.poly(poles)), [1, k[3], k[2], k[1], k[0]], rtol=1e-4,
+                                   atol=1e-4)
+        assert entry["hurwitz"] == routh_hurwitz([1, k[3], k[2], k[1], k[0]]), name
+        assert entry["hurwitz"] == (not name.startswith(("Table 4.2 printed", "Table 4.4 printed")))
+        for scenario_name, metrics in entry["tracking"].items():
+            if "full_model" in scenario_name:
+                metrics = next(iter(metrics.values()))
+            assert METRIC_KEYS <= set(metrics), (name, scenario_name)
+    assert {"square_wave", "twin: Simulink derivative", "twin: robust differentiator"} <= set(
+        sets["pole-placed"]["tracking"])
+    assert "twin: Simulink derivative" in sets["Table 4.4 printed"]["tracking"]
+
+
+def test_new_poles_change_K0_and_the_pole_placed_gain_set(quick_results):
+    expected = np.real(np.poly(QUICK["poles"]))[1:][::-1]       # k1..k4 of prod (s - p)
+    np.testing.assert_allclose(quick_results["pole_placement"]["K0"], expected, rtol=1e-9)
+    entry = quick_results["gain_sets"]["pole-placed"]
+    np.testing.assert_allclose(entry["k0"], expected, rtol=1e-9)
+    np.testing.assert_allclose(sorted(re for re, _ in entry["poles"]), sorted(QUICK["poles"]), atol=1e-6)
+
+
+def test_results_hold_the_chapter_4_comparisons(quick_results):
+    p = smclab.BallBeamParams.from_table()
+    r = quick_results
+    assert r["canonical_form"] == {"y4_printed_matches": False, "y4_ratio_derived_to_printed": "g",
+                                   "phi_printed_matches": True, "gamma_printed_matches": True,
+                                   "smclab_normal_form_matches": True}
+    for name in ("T1", "T2", "T3", "T4"):
+        assert r["T"][name] == pytest.approx(getattr(p, name))
+    twin = r["twin"]
+    assert twin["thesis_chattering_amplitude"] == RIG["chattering_amplitude"]
+    K44 = gain_set("4.4").values["K"]
+    assert twin["switching_amplitude_K_over_gamma"] == pytest.approx(
+        K44 * p.T4 * (p.m * RIG["r_d"]**2 + p.T1) / p.g, rel=1e-9)
+    assert r["case1_vs_case2"]["max_abs_u_difference"] < 1e-9
+    assert r["integral_manifold"]["ISMC"]["sigma0"] == 0.0
+    assert r["integral_manifold"]["FOSMC"]["sigma0"] > 1.0
+    known = {e["id"] for e in errata()}
+    ids = {e["id"] for e in r["errata_chapter4"]}
+    assert {"E01", "E02", "E11", "E14", "E20", "E21"} <= ids <= known
+    assert [f["id"] for f in r["new_findings"]] == [f"N{i}" for i in range(1, 10)]
