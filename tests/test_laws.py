@@ -197,3 +197,30 @@ def test_relative_degree_mismatch_is_refused():
     with pytest.raises(ValueError, match="relative degree 4, but the output of Pendulum "
                                          "has relative degree 2"):
         smclab.simulate(smclab.Pendulum(), law, [0.1, 0], 1.0)
+
+
+def test_printed_fosmc_5_40_repels_the_surface_where_gamma_is_negative(rng):
+    """E09: with the switching term outside 1/h_s, sigma' = -gamma K sign(sigma)."""
+    from smclab.laws.printed import PrintedFOSMC
+    c, K = np.array([80.0, 48, 24]), 50.0
+    law = PrintedFOSMC(c=c, K=K)
+    e, phi, gamma, r_n = _canonical_sample(rng, 4)
+    gamma = -np.abs(gamma)                        # the ball and beam's h_s < 0
+    u, sigma, _ = law.evaluate(e, phi, gamma, r_n)
+    sigma_dot = c @ e[1:] + phi + gamma * u - r_n
+    np.testing.assert_allclose(sigma_dot, -gamma * K * np.sign(sigma), atol=1e-9)
+    assert np.all(sigma * sigma_dot > 0)
+
+
+def test_printed_laws_of_chapter_5_lose_the_ball():
+    """E09, E10: the printed FOSMC (5.40) and STA (5.45) with Table 5.1's gains."""
+    from smclab.data import scenario
+    from smclab.laws.printed import PrintedFOSMC, PrintedSuperTwisting
+    sp = scenario("set_point")
+    fos = gain_sets(table="5.1", law="FOSMC", setting="simulation")[0].law_arguments()
+    sta = gain_sets(table="5.1", law="STA", setting="simulation")[0].law_arguments()
+    for law in (PrintedFOSMC(reference=sp["r_d"], **fos),
+                PrintedSuperTwisting(reference=sp["r_d"], **sta)):
+        res = smclab.simulate(smclab.BallBeam(), law, sp["x0"], sp["t_final"])
+        assert not res.status.ok, law.name
+        assert res.status.code in ("left domain", "diverged")

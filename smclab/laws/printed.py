@@ -7,6 +7,9 @@ what goes wrong.
 * :class:`PrintedISMC` - the integral term (4.51)/(5.47) with the control
   (4.52)/(5.48) (erratum E11).
 * :class:`PrintedCascadeISMC` - Case 1, (4.15)-(4.20) as printed.
+* :class:`PrintedFOSMC` - (5.40), the switching term outside ``1/h_s`` (E09).
+* :class:`PrintedSuperTwisting` - (5.45), no equivalent part and the integral's
+  sign flipped (E10).
 """
 
 from __future__ import annotations
@@ -15,9 +18,11 @@ import numpy as np
 
 from .cascade import CascadeTerms
 from .common import surface
+from .fosmc import FOSMC
 from .ismc import ISMC
+from .super_twisting import SuperTwisting
 
-__all__ = ["PrintedISMC", "PrintedCascadeISMC"]
+__all__ = ["PrintedISMC", "PrintedCascadeISMC", "PrintedFOSMC", "PrintedSuperTwisting"]
 
 
 class PrintedISMC(ISMC):
@@ -103,3 +108,46 @@ class PrintedCascadeISMC(ISMC):
         beta_z = phi.b if self.b_in_z else 1.0
         z_rate = -known - phi.F_rest - phi.f1_x3 * beta_z * rho0
         return u, sigma, {"z": z_rate}
+
+
+class PrintedFOSMC(FOSMC):
+    r"""First-order SMC as (5.40) prints it, **not** a working design.
+
+    .. math::
+        \rho = \frac{1}{h_s}\left[-c_1\xi_2 - c_2\xi_3 - c_3\xi_4 - \varphi\right]
+               - K\,\mathrm{sign}(\sigma)
+
+    gives :math:`\dot\sigma = -\gamma K\,\mathrm{sign}\,\sigma`: where
+    ``gamma = h_s < 0``, as on the whole ball-and-beam domain,
+    ``sigma sigma' = |gamma| K |sigma| > 0`` and the surface repels (E09).
+    """
+
+    name = "FOSMC (printed 5.40)"
+
+    def evaluate(self, e, phi, gamma, r_n):
+        sigma, known = surface(self.c, e)
+        u = (-known - phi + r_n) / gamma - self.K * np.sign(sigma)
+        return u, sigma, {}
+
+
+class PrintedSuperTwisting(SuperTwisting):
+    r"""Super-twisting as (5.45) prints it, **not** a working design.
+
+    .. math::
+        \rho = -k_1\,\mathrm{sign}(\sigma)|\sigma|^{1/2} - k_2\sigma
+               - \int(-k_3\,\mathrm{sign}\,\sigma - k_4\sigma)\,dt
+
+    applied to the plant directly: the equivalent part ``-Psi/gamma`` and the
+    factor ``1/gamma`` of (5.20) are gone, and the integral enters with the
+    opposite sign of (5.20)'s ``omega`` (E10). The internal state ``omega``
+    here is the printed integral ``int(-k3 sign - k4 sigma) dt``.
+    """
+
+    name = "STA (printed 5.45)"
+
+    def evaluate(self, e, phi, gamma, r_n):
+        k1, k2, k3, k4 = self.k
+        sigma, _ = surface(self.c, e)
+        sgn = np.sign(sigma)
+        u = -k1 * sgn * np.sqrt(np.abs(sigma)) - k2 * sigma - self.state["omega"]
+        return u, sigma, {"omega": -k3 * sgn - k4 * sigma}
