@@ -45,8 +45,10 @@ class Constraint:
     holds: object
 
     def message(self, value) -> str:
-        return (f"{self.name} violated: {self.label} = {float(value):.10g} {self.unit} "
-                f"(needs {self.rule})")
+        text = f"{float(value):.6g} {self.unit}"
+        if self.holds(float(text.split()[0])):   # the rounded value looks valid
+            text += ", just past the limit"
+        return f"{self.name} violated: {self.label} = {text} (needs {self.rule})"
 
 
 @dataclass(frozen=True)
