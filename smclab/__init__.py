@@ -6,9 +6,10 @@ input-output (canonical) form, the sliding-mode laws, a sampled-data
 simulator, metrics and plots. The public names are importable from here::
 
     import smclab
-    plant = smclab.BallBeam()
-    law = smclab.ISMC.from_poles(c=(1.2, 1.2, 0.11), poles=[-2, -3, -4, -5], K=5,
-                                 reference=0.22)
+    from smclab.gains import gain_set
+
+    plant = smclab.BallBeam()                      # (4.44), Table 4.1 from data/
+    law = gain_set("4.3").make_law(reference=0.22)  # ISMC with Table 4.3's gains
     res = smclab.simulate(plant, law, [0.4, 0, 0, 0], t_final=15.0, Ts=1e-3)
 """
 

@@ -222,7 +222,8 @@ def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
     Examples
     --------
     >>> import smclab
-    >>> law = smclab.FOSMC(c=(80, 48, 24), K=50, reference=0.22)
+    >>> from smclab.gains import gain_set
+    >>> law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=0.22)
     >>> res = smclab.simulate(smclab.BallBeam(), law, [0.4, 0, 0, 0], 15.0, Ts=1e-3)
     >>> res.status.ok, round(float(res.x[0, -1]), 3)
     (True, 0.22)

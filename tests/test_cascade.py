@@ -11,7 +11,12 @@ import sympy as sp
 import smclab
 from conftest import random_ball_beam_states
 from smclab.laws.cascade import CascadeForm, CascadeISMC, CascadeModel, CascadeTerms
+from smclab.data import scenario
+from smclab.gains import gain_set
 from smclab.laws.printed import PrintedCascadeISMC, PrintedISMC
+
+TABLE_43 = gain_set("4.3").law_arguments()
+C_43 = TABLE_43["c"]
 
 X = sp.symbols("x1:5", real=True)
 RHO, K, S = sp.symbols("rho K s", real=True)          # S stands for sign(sigma)
@@ -119,7 +124,7 @@ def _numeric_e4_dot(thesis_ball_beam, X, u):
 
 def test_cascade_law_identity_on_the_ball_beam(form, thesis_ball_beam, rng):
     X = random_ball_beam_states(rng, 100)
-    c, k0, Kg = np.array([1.2, 1.2, 0.11]), np.array([7.5, 19.25, 17.75, 7.0]), 5.0
+    c, k0, Kg = np.array(C_43), np.array([7.5, 19.25, 17.75, 7.0]), 5.0
     law = CascadeISMC(c=c, k0=k0, K=Kg)
     e, F, a = form.evaluate(X)
     law.reset(0.0, e)
@@ -137,7 +142,7 @@ def test_printed_cascade_law_identity_on_the_ball_beam(thesis_ball_beam, rng):
     X = random_ball_beam_states(rng, 100)
     e, terms, a = cm.normal_form.evaluate(X)
     assert isinstance(terms, CascadeTerms)
-    c, k0, Kg = np.array([1.2, 1.2, 0.11]), np.array([7.5, 19.25, 17.75, 7.0]), 5.0
+    c, k0, Kg = np.array(C_43), np.array([7.5, 19.25, 17.75, 7.0]), 5.0
     for b_in_z in (False, True):
         law = PrintedCascadeISMC(c=c, k0=k0, K=Kg, b_in_z=b_in_z)
         law.reset(0.0, e)
@@ -154,7 +159,7 @@ def test_printed_cascade_law_identity_on_the_ball_beam(thesis_ball_beam, rng):
 def test_printed_4_51_leaves_the_manifold(rng):
     """E11: with the printed z' (4.51) and the control (4.52),
     sigma' = 2 c2 e3 + 2 c3 e4 + (1 - gamma) rho0 - phi - K sign(sigma)."""
-    c, k0, Kg = np.array([1.2, 1.2, 0.11]), np.array([402.98, 250.18, 230.0, 4.9]), 5.0
+    c, k0, Kg = np.array(C_43), np.array(TABLE_43["k0"]), 5.0
     law = PrintedISMC(c=c, k0=k0, K=Kg)
     e = rng.normal(size=(4, 50))
     phi, gamma = rng.normal(size=50), -rng.uniform(0.2, 2, 50)
@@ -170,19 +175,20 @@ def test_case1_equals_case2_in_closed_loop_and_printed_case1_fails():
     plant = smclab.BallBeam()
     poles = [-1.0, -1.5, -2.0, -2.5]
     k0 = smclab.place_gains(poles)
-    x0, r_d = [0.28, 0.0, 0.0, 0.0], 0.22
+    rig = scenario("rig")
+    x0, r_d = rig["x0"], rig["r_d"]
 
     def delta(t):
         return 0.1 + 0.2 * np.sin(2 * t)
 
-    case2 = smclab.simulate(plant, smclab.ISMC(c=(1.2, 1.2, 0.11), k0=k0, K=5, reference=r_d),
+    case2 = smclab.simulate(plant, smclab.ISMC(c=C_43, k0=k0, K=5, reference=r_d),
                             x0, 3.0, disturbance=delta)
-    case1 = smclab.simulate(plant, CascadeISMC(c=(1.2, 1.2, 0.11), k0=k0, K=5, reference=r_d),
+    case1 = smclab.simulate(plant, CascadeISMC(c=C_43, k0=k0, K=5, reference=r_d),
                             x0, 3.0, disturbance=delta, controller_model=CascadeModel(plant))
     assert case1.status.ok and case2.status.ok
     np.testing.assert_allclose(case1.u, case2.u, atol=1e-9)
     assert case1.sigma[0] == pytest.approx(0.0, abs=1e-12)
-    printed = smclab.simulate(plant, PrintedCascadeISMC(c=(1.2, 1.2, 0.11), k0=k0, K=5, reference=r_d),
+    printed = smclab.simulate(plant, PrintedCascadeISMC(c=C_43, k0=k0, K=5, reference=r_d),
                               x0, 3.0, disturbance=delta, controller_model=CascadeModel(plant, terms=True))
     assert printed.status.code == "left domain"
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import smclab
-from smclab.gains import gain_sets
+from smclab.gains import gain_set, gain_sets
 
 
 def routh_hurwitz(coeffs):
@@ -58,23 +58,24 @@ def test_ismc_tables_are_hurwitz_with_reversed_indices():
 
 BAD_GAINS = [
     (lambda: smclab.FOSMC(c=(-1, 48, 24), K=50), r"c\[0\] = -1 must be positive"),
-    (lambda: smclab.FOSMC(c=(9, 4, 1), K=1), r"s\^3 \+ s\^2 \+ 4 s \+ 9 .*not Hurwitz"),
-    (lambda: smclab.FOSMC(c=(80, 48, 24), K=0), r"K = 0 must be positive"),
+    (lambda: gain_set("5.1", "FOSMC", "implementation").make_law(),
+     r"s\^3 \+ s\^2 \+ 4 s \+ 9 .*not Hurwitz"),
+    (lambda: smclab.FOSMC(c=(6, 11, 6), K=0), r"K = 0 must be positive"),
     (lambda: smclab.FOSMC(c=(80, np.nan, 24), K=1), r"c = .* must be finite"),
-    (lambda: smclab.SuperTwisting(c=(80, 48, 14), k=(0, 0, 2, 0)), r"k1 = 0 must be positive"),
-    (lambda: smclab.SuperTwisting(c=(80, 48, 14), k=(1, -1, 2, 0)), r"k\[1\] = -1 must be >= 0"),
-    (lambda: smclab.SuperTwisting(c=(80, 48, 14), k=(1, 2)), r"k = \(1, 2\) must have 4 entries"),
-    (lambda: smclab.SmoothSuperTwisting(c=(80, 48, 14), k=(1, 2), mu=1.5), r"mu = 1.5 must be >= 2"),
-    (lambda: smclab.SmoothSuperTwisting(c=(80, 48, 14), k=(1, 0), mu=3), r"k\[1\] = 0 must be positive"),
-    (lambda: smclab.ISMC(c=(1, 1, 1), k0=(402.98, 250.18, 60, 4.1), K=5), r"not Hurwitz"),
+    (lambda: smclab.SuperTwisting(c=(6, 11, 6), k=(0, 0, 2, 0)), r"k1 = 0 must be positive"),
+    (lambda: smclab.SuperTwisting(c=(6, 11, 6), k=(1, -1, 2, 0)), r"k\[1\] = -1 must be >= 0"),
+    (lambda: smclab.SuperTwisting(c=(6, 11, 6), k=(1, 2)), r"k = \(1, 2\) must have 4 entries"),
+    (lambda: smclab.SmoothSuperTwisting(c=(6, 11, 6), k=(1, 2), mu=1.5), r"mu = 1.5 must be >= 2"),
+    (lambda: smclab.SmoothSuperTwisting(c=(6, 11, 6), k=(1, 0), mu=3), r"k\[1\] = 0 must be positive"),
+    (lambda: gain_set("4.2").make_law(), r"s\^4 \+ 4.1 s\^3 .*\(not Hurwitz\)"),
     (lambda: smclab.ISMC(c=(1, 1), k0=(1, 4, 6, 4), K=5), r"c = .* must have 3 entries"),
     (lambda: smclab.ISMC(c=(1, 1, 1), k0=(1, 4, 6, 4), K=-5), r"K = -5 must be positive"),
-    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=2, q=9, K=1), r"p = 2 must be an odd positive integer"),
-    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=9, q=3, K=1), r"p = 9 must be smaller than q = 3"),
-    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=3, q=3, K=1), r"p = 3 must be smaller than q = 3"),
-    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=1.5, q=3, K=1), r"p = 1.5 must be an odd"),
-    (lambda: smclab.FTSMC(c=(18, 10), alpha=.45, beta=.01, p=-1, q=3, K=1), r"p = -1 must be an odd"),
-    (lambda: smclab.FTSMC(c=(18, 10), alpha=0, beta=.01, p=3, q=9, K=1), r"alpha = 0 must be positive"),
+    (lambda: smclab.FTSMC(c=(2, 3), alpha=1, beta=.5, p=2, q=9, K=1), r"p = 2 must be an odd positive integer"),
+    (lambda: smclab.FTSMC(c=(2, 3), alpha=1, beta=.5, p=9, q=3, K=1), r"p = 9 must be smaller than q = 3"),
+    (lambda: smclab.FTSMC(c=(2, 3), alpha=1, beta=.5, p=3, q=3, K=1), r"p = 3 must be smaller than q = 3"),
+    (lambda: smclab.FTSMC(c=(2, 3), alpha=1, beta=.5, p=1.5, q=3, K=1), r"p = 1.5 must be an odd"),
+    (lambda: smclab.FTSMC(c=(2, 3), alpha=1, beta=.5, p=-1, q=3, K=1), r"p = -1 must be an odd"),
+    (lambda: smclab.FTSMC(c=(2, 3), alpha=0, beta=.5, p=3, q=9, K=1), r"alpha = 0 must be positive"),
     (lambda: smclab.FTSMC(c=(1, -10), alpha=1, beta=.01, p=3, q=9, K=1), r"c\[1\] = -10 must be positive"),
 ]
 
@@ -117,7 +118,7 @@ def _canonical_sample(rng, n, N=64):
 
 
 def test_fosmc_gives_sigma_dot_minus_K_sign(rng):
-    c, K = np.array([80.0, 48, 24]), 50.0
+    c, K = np.array([6.0, 11, 6]), 50.0
     law = smclab.FOSMC(c=c, K=K)
     e, phi, gamma, r_n = _canonical_sample(rng, 4)
     u, sigma, _ = law.evaluate(e, phi, gamma, r_n)
@@ -127,7 +128,7 @@ def test_fosmc_gives_sigma_dot_minus_K_sign(rng):
 
 
 def test_super_twisting_gives_sigma_dot_rho1(rng):
-    c, k = np.array([80.0, 48, 14]), (37.0, 3.0, 2.0, 0.5)
+    c, k = np.array([6.0, 11, 6]), (3.0, 3.0, 2.0, 0.5)
     law = smclab.SuperTwisting(c=c, k=k)
     e, phi, gamma, r_n = _canonical_sample(rng, 4)
     law.state = {"omega": rng.normal(size=e.shape[1])}
@@ -141,8 +142,8 @@ def test_super_twisting_gives_sigma_dot_rho1(rng):
 def test_smooth_super_twisting_with_mu_2_is_reduced_super_twisting(rng):
     e, phi, gamma, r_n = _canonical_sample(rng, 4)
     z = rng.normal(size=e.shape[1])
-    ssta = smclab.SmoothSuperTwisting(c=(80, 48, 14), k=(37, 2), mu=2)
-    sta = smclab.SuperTwisting(c=(80, 48, 14), k=(37, 0, 2, 0))
+    ssta = smclab.SmoothSuperTwisting(c=(6, 11, 6), k=(3, 2), mu=2)
+    sta = smclab.SuperTwisting(c=(6, 11, 6), k=(3, 0, 2, 0))
     ssta.state, sta.state = {"z": z}, {"omega": z}
     u1, s1, r1 = ssta.evaluate(e, phi, gamma, r_n)
     u2, s2, r2 = sta.evaluate(e, phi, gamma, r_n)
@@ -157,7 +158,7 @@ def test_smooth_super_twisting_with_mu_2_is_reduced_super_twisting(rng):
 
 
 def test_ismc_gives_sigma_dot_minus_K_sign_and_nominal_chain(rng):
-    c, k0, K = np.array([1.2, 1.2, 0.11]), np.array([24.0, 50, 35, 10]), 5.0
+    c, k0, K = np.array([1.0, 2.0, 3.0]), np.array([24.0, 50, 35, 10]), 5.0
     law = smclab.ISMC(c=c, k0=k0, K=K)
     e, phi, gamma, r_n = _canonical_sample(rng, 4)
     law.reset(0.0, e)
@@ -185,15 +186,17 @@ def test_ftsmc_gives_sigma_dot_minus_K_sign(rng):
 
 
 def test_ftsmc_singularity_is_bounded_by_the_floor():
-    law = smclab.FTSMC(c=(18, 10), alpha=0.45, beta=0.01, p=3, q=9, K=1, s_floor=1e-4)
+    law = gain_set("5.1", "FTSMC", "simulation").make_law(s_floor=1e-4)
     e = np.array([[0.0], [0.0], [0.0], [1.0]])    # S = 0 with S' = 1
     u, sigma, _ = law.evaluate(e, np.zeros(1), -np.ones(1), 0.0)
-    bound = 10 + 0.45 + 0.01 * (1 / 3) * 1e-4 ** (1 / 3 - 1) + 1
+    # |u| <= c2 |S'| + alpha |S'| + beta (p/q) s_floor^(p/q - 1) |S'| + K, with gamma = -1
+    ratio = law.p / law.q
+    bound = law.c[1] + law.alpha + law.beta * ratio * 1e-4 ** (ratio - 1) + law.K
     assert np.all(np.isfinite(u)) and abs(u[0]) <= bound
 
 
 def test_relative_degree_mismatch_is_refused():
-    law = smclab.FOSMC(c=(80, 48, 24), K=5)
+    law = smclab.FOSMC(c=(6, 11, 6), K=5)
     with pytest.raises(ValueError, match="relative degree 4, but the output of Pendulum "
                                          "has relative degree 2"):
         smclab.simulate(smclab.Pendulum(), law, [0.1, 0], 1.0)
@@ -202,7 +205,7 @@ def test_relative_degree_mismatch_is_refused():
 def test_printed_fosmc_5_40_repels_the_surface_where_gamma_is_negative(rng):
     """E09: with the switching term outside 1/h_s, sigma' = -gamma K sign(sigma)."""
     from smclab.laws.printed import PrintedFOSMC
-    c, K = np.array([80.0, 48, 24]), 50.0
+    c, K = np.array([6.0, 11, 6]), 50.0
     law = PrintedFOSMC(c=c, K=K)
     e, phi, gamma, r_n = _canonical_sample(rng, 4)
     gamma = -np.abs(gamma)                        # the ball and beam's h_s < 0

@@ -8,6 +8,7 @@ import pytest
 
 import smclab
 from smclab.data import scenario
+from smclab.gains import gain_set
 from smclab.sensors import (BackwardDifference, Chain, ExactState, GaussianNoise,
                             LevantDifferentiator, Quantizer, rig_sensor)
 
@@ -225,7 +226,7 @@ def test_simulate_feeds_the_controller_the_measured_state():
     """In a closed loop at the rig's Ts, the controller's xi1 is on the 1 mm grid and its
     xi2 is exactly the backward difference of xi1: the Simulink derivative block."""
     Ts, q = RIG["Ts"], RIG["position_resolution"]
-    law = smclab.ISMC.from_poles(c=(1.2, 1.2, 0.11), poles=[-1, -1.5, -2, -2.5], K=4,
+    law = smclab.ISMC.from_poles(c=gain_set("4.4").law_arguments()["c"], poles=[-1, -1.5, -2, -2.5], K=4,
                                  reference=RIG["r_d"])
     res = smclab.simulate(smclab.BallBeam(), law, RIG["x0"], 3.0, Ts=Ts,
                           sensor=rig_sensor("backward", Ts=Ts, resolution=q), u_max=10.0)

@@ -13,6 +13,8 @@ from smclab.data import scenario
 from smclab.gains import gain_set
 
 SET_POINT = scenario("set_point")
+STA = gain_set("5.1", "STA", "simulation").law_arguments()
+C_ISMC = gain_set("4.3").law_arguments()["c"]
 X0, R_D = SET_POINT["x0"], SET_POINT["r_d"]
 
 
@@ -21,7 +23,7 @@ def _laws():
     return {
         "FOSMC": gain_set("5.1", "FOSMC", "simulation").make_law(reference=R_D),
         "STA": gain_set("5.1", "STA", "simulation").make_law(reference=R_D),
-        "SSTA": smclab.SmoothSuperTwisting(c=(80, 48, 14), k=(37, 2), mu=3, reference=R_D),
+        "SSTA": smclab.SmoothSuperTwisting(c=STA["c"], k=STA["k"][::2], mu=3, reference=R_D),
         "ISMC": gain_set("4.3", "ISMC", "simulation").make_law(reference=R_D),
         "FTSMC": gain_set("5.1", "FTSMC", "simulation").make_law(reference=R_D),
         "PolePlacement": smclab.PolePlacement.from_poles([-1, -2, -3, -4], reference=R_D),
@@ -41,7 +43,7 @@ def test_each_law_brings_the_ball_to_the_set_point(name):
 
 def test_ismc_slides_from_t0_under_a_matched_disturbance():
     Ts, K = 1e-3, 5.0
-    law = smclab.ISMC.from_poles(c=(1.2, 1.2, 0.11), poles=[-1, -2, -3, -4], K=K,
+    law = smclab.ISMC.from_poles(c=C_ISMC, poles=[-1, -2, -3, -4], K=K,
                                  reference=R_D)
     def delta(t):
         return 0.3 + 0.5 * np.sin(2 * t)
@@ -53,7 +55,7 @@ def test_ismc_slides_from_t0_under_a_matched_disturbance():
     # discrete sliding: |sigma| within one sample of the largest sigma' from t = 0
     assert np.max(np.abs(res.sigma)) <= 2 * Ts * (K + gamma_max * 0.8)
     # a conventional surface with the same disturbance has a reaching phase
-    fos = smclab.simulate(smclab.BallBeam(), smclab.FOSMC(c=(1.2, 1.2, 0.11), K=K,
+    fos = smclab.simulate(smclab.BallBeam(), smclab.FOSMC(c=C_ISMC, K=K,
                                                           strict=False, reference=R_D),
                           X0, 1.0, Ts=Ts, disturbance=delta)
     assert abs(fos.sigma[0]) > 10 * np.max(np.abs(res.sigma))
@@ -66,7 +68,7 @@ def test_super_twisting_integral_state_compensates_the_disturbance():
     sampled loop shows it to within one integral step k3 Ts.
     """
     k3, Ts = 2.0, 1e-3
-    law = smclab.SuperTwisting(c=(80, 48, 14), k=(1.5 * np.sqrt(k3), 0, k3, 0), reference=R_D)
+    law = smclab.SuperTwisting(c=STA["c"], k=(1.5 * np.sqrt(k3), 0, k3, 0), reference=R_D)
     res = smclab.simulate(smclab.BallBeam(), law, X0, 15.0, Ts=Ts,
                           disturbance=lambda t: 0.6 + 0.3 * np.sin(t))
     assert res.status.ok
@@ -189,7 +191,7 @@ def test_printed_unstable_gains_are_reported_not_silent():
 
 def test_a_singular_canonical_form_stops_the_run():
     """gamma = 0 at cos(beta) = 0: the controller cannot invert it."""
-    law = smclab.FOSMC(c=(80, 48, 24), K=50, reference=R_D)
+    law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=R_D)
     plant = smclab.BallBeam()
     # measure beta = pi/2 while the plant itself stays valid
     class StuckSensor:
@@ -205,7 +207,7 @@ def test_a_singular_canonical_form_stops_the_run():
 
 
 def test_bad_simulation_arguments():
-    plant, law = smclab.BallBeam(), smclab.FOSMC(c=(80, 48, 24), K=5)
+    plant, law = smclab.BallBeam(), smclab.FOSMC(c=(6, 11, 6), K=5)
     with pytest.raises(ValueError, match=r"x0 must have shape \(4,\) or \(4, N\)"):
         smclab.simulate(plant, law, [0.1, 0.2], 1.0)
     with pytest.raises(ValueError, match="t_final = 1.0005 s must be a whole number"):
@@ -227,7 +229,7 @@ def test_robustness_perturbed_plant_nominal_controller():
     p = smclab.BallBeamParams.from_table()
     masses = p.m * np.array([0.5, 1.0, 1.5])
     plant = smclab.BallBeam(p.replace(m=masses), full=True)
-    law = smclab.ISMC.from_poles(c=(1.2, 1.2, 0.11), poles=[-1, -2, -3, -4], K=5,
+    law = smclab.ISMC.from_poles(c=C_ISMC, poles=[-1, -2, -3, -4], K=5,
                                  reference=R_D)
     res = smclab.simulate(plant, law, X0, 12.0, controller_model=smclab.BallBeam())
     assert res.x.shape == (4, 3, 12001) and np.all(res.ok)
@@ -261,7 +263,7 @@ def test_the_same_laws_balance_the_inertia_wheel_pendulum(law):
 
 def test_ismc_started_from_z0_zero_as_printed_in_335_has_a_reaching_phase():
     """(3.35) starts the integral term at z(0) = 0: then sigma(0) = sigma0(e(0))."""
-    c = (1.2, 1.2, 0.11)
+    c = C_ISMC
     law = smclab.ISMC.from_poles(c=c, poles=[-1, -2, -3, -4], K=5, reference=R_D)
     printed = law.with_initial_state(z=0.0)
     assert law.initial == {} and printed.initial == {"z": 0.0}

@@ -52,7 +52,8 @@ printed variant is :class:`smclab.laws.printed.PrintedCascadeISMC`.
 Usage::
 
     plant = smclab.BallBeam()
-    law = CascadeISMC(c=(1.2, 1.2, 0.11), k0=(7.5, 20.5, 17.75, 7), K=5, reference=0.22)
+    c = gain_set("4.3").law_arguments()["c"]
+    law = CascadeISMC(c=c, k0=place_gains([-1, -1.5, -2, -2.5]), K=5, reference=0.22)
     res = smclab.simulate(plant, law, x0, 10.0, controller_model=CascadeModel(plant))
 """
 
