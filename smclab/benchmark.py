@@ -63,10 +63,10 @@ def main(argv=None):
           f"{os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}, control {control.__version__}")
     print()
-    print(f"{'method':<52}{'s total':>10}{'s / run':>12}")
-    print(f"{'smclab.simulate, 1 run':<52}{single:>10.3f}{single:>12.4f}")
+    print(f"{'method':<58}{'s total':>10}{'s / run':>12}")
+    print(f"{'smclab.simulate, 1 run':<58}{single:>10.3f}{single:>12.4f}")
     label = f"smclab.simulate, batch of {args.runs} (every 10th sample kept)"
-    print(f"{label:<52}{batch:>10.3f}{batch / args.runs:>12.5f}")
+    print(f"{label:<58}{batch:>10.3f}{batch / args.runs:>12.5f}")
     if not args.skip_control:
         nf = plant.normal_form
 
@@ -79,7 +79,7 @@ def main(argv=None):
         start = time.perf_counter()
         resp = control.input_output_response(sys, T, X0=x0)
         ctl = time.perf_counter() - start
-        print(f"{'control.input_output_response, 1 run (RK45)':<52}{ctl:>10.3f}{ctl:>12.4f}")
+        print(f"{'control.input_output_response, 1 run (RK45)':<58}{ctl:>10.3f}{ctl:>12.4f}")
         print()
         print(f"throughput, batch vs input_output_response: "
               f"{ctl / (batch / args.runs):,.0f} x")
