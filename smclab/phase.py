@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .laws.base import check_scalar
 from .laws.ftsmc import check_exponent
 from .laws.super_twisting import SmoothSuperTwisting, SuperTwisting
 from .models.integrator import Integrator
@@ -196,8 +197,8 @@ def convergence_time(t, sigma, dsigma, eps=1e-2, mu=2.0):
     if t.ndim != 1 or sigma.shape != dsigma.shape or sigma.shape[-1] != t.size:
         raise ValueError(f"convergence_time: t {t.shape}, sigma {sigma.shape} and dsigma "
                          f"{dsigma.shape} must share the time axis (last)")
-    eps = _positive("convergence_time", "eps", eps)
-    mu = _positive("convergence_time", "mu", mu)
+    eps = check_scalar("convergence_time", "eps", eps)
+    mu = check_scalar("convergence_time", "mu", mu)
     if mu < 2:
         raise ValueError(f"convergence_time: mu = {mu:g} must be >= 2")
     norm = np.maximum(np.abs(sigma) ** (1 / mu), np.abs(dsigma) ** (1 / (mu - 1)))
@@ -334,9 +335,9 @@ def sta_lyapunov(k1, k3, L=0.0, P="moreno-osorio"):
     >>> lyap.certified, round(float(lyap.time_bound(1.0, 0.0)), 2)
     (True, 20.86)
     """
-    k1 = _positive("sta_lyapunov", "k1", k1)
-    k3 = _positive("sta_lyapunov", "k3", k3)
-    L = _nonnegative("sta_lyapunov", "L", L)
+    k1 = check_scalar("sta_lyapunov", "k1", k1)
+    k3 = check_scalar("sta_lyapunov", "k3", k3)
+    L = check_scalar("sta_lyapunov", "L", L, rule="nonnegative")
     if isinstance(P, str):
         if P != "moreno-osorio":
             raise ValueError(f"sta_lyapunov: P = {P!r} must be 'moreno-osorio' or a 2x2 matrix")
@@ -381,9 +382,9 @@ def sta_time_bound(sigma0, dsigma0, k1, k3, L=0.0, P="moreno-osorio", published=
                                   np.asarray(dsigma0, dtype=float))
     if not isinstance(P, str) or P != "optimal":
         return sta_lyapunov(k1, k3, L, P).time_bound(s0, ds0, published=published)
-    k1 = _positive("sta_time_bound", "k1", k1)
-    k3 = _positive("sta_time_bound", "k3", k3)
-    L = _nonnegative("sta_time_bound", "L", L)
+    k1 = check_scalar("sta_time_bound", "k1", k1)
+    k3 = check_scalar("sta_time_bound", "k3", k3)
+    L = check_scalar("sta_time_bound", "L", L, rule="nonnegative")
     z1, z2 = (np.ravel(z) for z in _zeta(k1, s0, ds0))
 
     def bound(a, b):                         # P = [[a, b], [b, 1]]; shapes broadcast
@@ -513,7 +514,7 @@ def terminal_time(S0, alpha, beta, p, q, eps=0.0):
         Zero where ``|S0| <= eps``.
     """
     alpha, beta, r = _terminal_args("terminal_time", alpha, beta, p, q)
-    eps = _nonnegative("terminal_time", "eps", eps)
+    eps = check_scalar("terminal_time", "eps", eps, rule="nonnegative")
     S = np.abs(np.asarray(S0, dtype=float))
     with np.errstate(divide="ignore"):
         if beta == 0:
@@ -526,33 +527,9 @@ def terminal_time(S0, alpha, beta, p, q, eps=0.0):
 
 
 def _terminal_args(where, alpha, beta, p, q):
-    alpha = _nonnegative(where, "alpha", alpha)
-    beta = _nonnegative(where, "beta", beta)
+    alpha = check_scalar(where, "alpha", alpha, rule="nonnegative")
+    beta = check_scalar(where, "beta", beta, rule="nonnegative")
     if alpha == 0 and beta == 0:
         raise ValueError(f"{where}: alpha and beta cannot both be 0")
     p, q = check_exponent(where, p, q)
     return alpha, beta, (q - p) / q
-
-
-def _positive(where, name, value):
-    v = _number(where, name, value)
-    if v <= 0:
-        raise ValueError(f"{where}: {name} = {value!r} must be positive")
-    return v
-
-
-def _nonnegative(where, name, value):
-    v = _number(where, name, value)
-    if v < 0:
-        raise ValueError(f"{where}: {name} = {value!r} must be >= 0")
-    return v
-
-
-def _number(where, name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{where}: {name} = {value!r} must be a number") from None
-    if not np.isfinite(v):
-        raise ValueError(f"{where}: {name} = {value!r} must be finite")
-    return v

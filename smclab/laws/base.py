@@ -20,7 +20,7 @@ import numpy as np
 
 from ..reference import as_reference
 
-__all__ = ["Law", "SurfaceLaw", "check_gains", "hurwitz_roots"]
+__all__ = ["Law", "SurfaceLaw", "check_gains", "check_scalar", "hurwitz_roots"]
 
 
 def check_gains(law, name, values, *, length=None, rule="positive"):
@@ -42,23 +42,32 @@ def check_gains(law, name, values, *, length=None, rule="positive"):
     ValueError
         Naming the law, the gain, the value and the rule broken.
     """
-    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    try:
+        arr = np.atleast_1d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError):
+        raise TypeError(f"{law}: {name} = {values!r} must be a number or a sequence of "
+                        "numbers") from None
     if arr.ndim != 1:
         raise ValueError(f"{law}: {name} = {values!r} must be a number or a 1-D sequence")
     if length is not None and arr.size != length:
-        raise ValueError(f"{law}: {name} = {tuple(values)!r} must have {length} entries, "
-                         f"has {arr.size}")
+        shown = tuple(values) if np.ndim(values) else values
+        raise ValueError(f"{law}: {name} = {shown!r} must have "
+                         f"{length} entries, has {arr.size}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{law}: {name} = {values!r} must be finite")
-    if rule == "positive" and np.any(arr <= 0):
-        i = int(np.argmax(arr <= 0))
-        raise ValueError(f"{law}: {name}[{i}] = {arr[i]:g} must be positive "
-                         f"({name} = {_fmt(arr)})" if arr.size > 1 else
-                         f"{law}: {name} = {arr[0]:g} must be positive")
-    if rule == "nonnegative" and np.any(arr < 0):
-        i = int(np.argmax(arr < 0))
-        raise ValueError(f"{law}: {name}[{i}] = {arr[i]:g} must be >= 0 ({name} = {_fmt(arr)})")
+    broken = {"positive": (arr <= 0, "must be positive"),
+              "nonnegative": (arr < 0, "must be >= 0")}.get(rule)
+    if broken is not None and np.any(broken[0]):
+        i = int(np.argmax(broken[0]))
+        where = f"{name}[{i}] = {arr[i]:g} {broken[1]} ({name} = {_fmt(arr)})" \
+            if arr.size > 1 else f"{name} = {arr[0]:g} {broken[1]}"
+        raise ValueError(f"{law}: {where}")
     return arr
+
+
+def check_scalar(law, name, value, rule="positive"):
+    """One gain as a float, validated like :func:`check_gains` (``length=1``)."""
+    return float(check_gains(law, name, value, length=1, rule=rule)[0])
 
 
 def hurwitz_roots(coeffs):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import SurfaceLaw, check_gains
+from .base import SurfaceLaw, check_scalar
 from .common import surface
 
 __all__ = ["FOSMC"]
@@ -42,7 +42,7 @@ class FOSMC(SurfaceLaw):
 
     def __init__(self, c, K, reference=0.0, strict=True):
         super().__init__(c, reference, strict)
-        self.K = float(check_gains(self.name, "K", K, length=1)[0])
+        self.K = check_scalar(self.name, "K", K)
 
     def gains(self):
         return {"c": self.c, "K": self.K}

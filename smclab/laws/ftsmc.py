@@ -6,7 +6,7 @@ import numbers
 
 import numpy as np
 
-from .base import SurfaceLaw, check_gains
+from .base import SurfaceLaw, check_scalar
 from .common import surface
 
 __all__ = ["FTSMC"]
@@ -56,11 +56,11 @@ class FTSMC(SurfaceLaw):
 
     def __init__(self, c, alpha, beta, p, q, K, reference=0.0, strict=True, s_floor=1e-6):
         super().__init__(c, reference, strict)
-        self.alpha = float(check_gains(self.name, "alpha", alpha, length=1)[0])
-        self.beta = float(check_gains(self.name, "beta", beta, length=1)[0])
-        self.K = float(check_gains(self.name, "K", K, length=1)[0])
+        self.alpha = check_scalar(self.name, "alpha", alpha)
+        self.beta = check_scalar(self.name, "beta", beta)
+        self.K = check_scalar(self.name, "K", K)
         self.p, self.q = check_exponent(self.name, p, q)
-        self.s_floor = float(check_gains(self.name, "s_floor", s_floor, length=1)[0])
+        self.s_floor = check_scalar(self.name, "s_floor", s_floor)
 
     def gains(self):
         return {"c": self.c, "alpha": self.alpha, "beta": self.beta, "p": self.p,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import check_gains
+from .base import check_gains, check_scalar
 from .common import surface
 from .linear import PolePlacement, place_gains
 
@@ -52,7 +52,7 @@ class ISMC(PolePlacement):
     def __init__(self, c, k0, K, reference=0.0, strict=True):
         super().__init__(k0, reference, strict)
         self.c = check_gains(self.name, "c", c, length=self.order - 1, rule="finite")
-        self.K = float(check_gains(self.name, "K", K, length=1)[0])
+        self.K = check_scalar(self.name, "K", K)
 
     @classmethod
     def from_poles(cls, c, poles, K, reference=0.0, method="place"):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import SurfaceLaw, check_gains
+from .base import SurfaceLaw, check_gains, check_scalar
 from .common import surface
 
 __all__ = ["SuperTwisting", "SmoothSuperTwisting"]
@@ -50,8 +50,7 @@ class SuperTwisting(SurfaceLaw):
         for i in (0, 2):
             check_gains(self.name, f"k{i + 1}", k[i])
         self.k = k
-        self.initial = {"omega": float(check_gains(self.name, "omega0", omega0, length=1,
-                                                   rule="finite")[0])}
+        self.initial = {"omega": check_scalar(self.name, "omega0", omega0, rule="finite")}
 
     def gains(self):
         return {"c": self.c, "k": self.k}
@@ -99,7 +98,7 @@ class SmoothSuperTwisting(SurfaceLaw):
     def __init__(self, c, k, mu, reference=0.0, strict=True, integrate_output=False):
         super().__init__(c, reference, strict)
         self.k = check_gains(self.name, "k", k, length=2)
-        mu = float(check_gains(self.name, "mu", mu, length=1)[0])
+        mu = check_scalar(self.name, "mu", mu)
         if mu < 2:
             raise ValueError(f"{self.name}: mu = {mu:g} must be >= 2 (mu = 2 is "
                              "super-twisting; below it the integral term is unbounded at "
