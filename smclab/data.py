@@ -150,31 +150,52 @@ def scenario(name: str, file="scenarios.toml") -> dict:
     return dict(all_[name])
 
 
-_ERRATUM_KEYS = ("id", "where", "printed", "correct", "effect", "evidence")
+_ERRATUM_KEYS = ("id", "kind", "where", "printed", "correct", "effect", "evidence")
+_ERRATUM_OPTIONAL = ("reproduce", "review")
+#: Kinds of entry in ``data/errata.toml`` and what each means; only the first two
+#: count as errata.
+ERRATUM_KINDS = {
+    "error": "a printed formula, number or sign that is wrong",
+    "inconsistency": "two places of the thesis disagree",
+    "gap": "something the thesis needs and does not state",
+    "remark": "our reading, or a claim of the thesis we dispute; not an error",
+}
 
 
 def errata(name="errata.toml") -> list:
-    """The thesis' errata found by smclab, from ``data/errata.toml``.
+    """The thesis' errata, gaps and disputed readings, from ``data/errata.toml``.
 
     Returns
     -------
     list of dict
-        One per erratum, with keys id, where, printed, correct, effect,
-        evidence and optionally reproduce.
+        One per entry, with keys id, kind, where, printed, correct, effect,
+        evidence and optionally reproduce and review. ``kind`` is one of
+        ``"error"``, ``"inconsistency"``, ``"gap"``, ``"remark"``, the keys of
+        :data:`ERRATUM_KINDS`, whose values say what each means.
 
     Raises
     ------
     DataFileError
-        If an entry lacks a key or an id repeats.
+        If an entry lacks a key, has an unknown one, repeats an id or has a
+        ``kind`` that is not one of the four; the message names the file,
+        the entry and the field.
     """
     path = _resolve(name)
     entries = read_scenarios(path).get("erratum", [])
     seen = set()
     for i, e in enumerate(entries, start=1):
+        label = f"erratum {e['id']!r}" if isinstance(e.get("id"), str) else f"erratum #{i}"
         missing = [k for k in _ERRATUM_KEYS if k not in e]
         if missing:
-            raise DataFileError(f"{path}, erratum #{i}: missing key(s) {missing}")
+            raise DataFileError(f"{path}, {label}: missing field(s) {missing}")
+        unknown = [k for k in e if k not in _ERRATUM_KEYS + _ERRATUM_OPTIONAL]
+        if unknown:
+            raise DataFileError(f"{path}, {label}: unknown field(s) {unknown}; allowed "
+                                f"{list(_ERRATUM_KEYS + _ERRATUM_OPTIONAL)}")
+        if not isinstance(e["kind"], str) or e["kind"] not in ERRATUM_KINDS:
+            raise DataFileError(f"{path}, {label}, field 'kind': {e['kind']!r} is not one of "
+                                + ", ".join(repr(k) for k in ERRATUM_KINDS))
         if e["id"] in seen:
-            raise DataFileError(f"{path}, erratum #{i}: id {e['id']!r} repeats")
+            raise DataFileError(f"{path}, {label}: the id repeats")
         seen.add(e["id"])
     return entries

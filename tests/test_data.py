@@ -1,12 +1,17 @@
 """Loading the thesis' tables: values, derived parameters and clear errors."""
 
+import ast
+import json
 import math
+import re
+from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import smclab
-from smclab.data import DataFileError, read_table, scenario
+from smclab.data import ERRATUM_KINDS, DataFileError, errata, read_table, scenario
 from smclab.gains import gain_set, gain_sets
 
 
@@ -85,7 +90,8 @@ def test_gain_tables_load_every_row():
     gs = gain_set("5.1", law="FTSMC", setting="simulation")
     law = gs.make_law(reference=0.22)
     assert (law.p, law.q) == (3, 9)
-    assert gs.unused == ("c3",)     # (5.49) has no place for Table 5.1's C3
+    assert gs.unused == ("c3",)     # (5.49) fixes xi3's coefficient at 1 (E18)
+    assert gain_set("5.1", law="STA", setting="simulation").unused == ("K",)   # E19
 
 
 def test_gain_set_errors_list_the_alternatives():
@@ -113,22 +119,125 @@ def test_scenarios():
         scenario("nope")
 
 
+# -- data/errata.toml ---------------------------------------------------------------------
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _headings(notebook):
+    """The markdown headings of a notebook, without their leading #'s."""
+    cells = json.loads((ROOT / notebook).read_text())["cells"]
+    return [line.lstrip("#").strip() for c in cells if c["cell_type"] == "markdown"
+            for line in "".join(c["source"]).splitlines() if line.startswith("#")]
+
+
 def test_errata_point_at_evidence_that_exists():
-    """Every test an erratum cites as evidence exists, so the errata cannot go stale."""
-    import ast
-    import re
-    from pathlib import Path
-    from smclab.data import errata
-    root = Path(__file__).resolve().parent.parent
+    """Every test, notebook section and data file an entry cites exists, and every entry
+    cites at least one test or notebook section, so the errata cannot go stale."""
     entries = errata()
-    assert len(entries) >= 20 and len({e["id"] for e in entries}) == len(entries)
-    cited = 0
+    assert len(entries) >= 30 and len({e["id"] for e in entries}) == len(entries)
+    cited = Counter()
     for e in entries:
         file = None
         for path, name in re.findall(r"(tests/\w+\.py)?::(\w+)", e["evidence"]):
             file = path or file          # "a.py::x, ::y" cites two tests of a.py
-            tree = ast.parse((root / file).read_text())
+            tree = ast.parse((ROOT / file).read_text())
             names = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
             assert name in names, f"{e['id']} cites {file}::{name}, which does not exist"
-            cited += 1
-    assert cited >= 10
+            cited[e["id"]] += 1
+        for notebook, section in re.findall(r'(notebooks/\w+\.ipynb) § "([^"]+)"', e["evidence"]):
+            assert any(h.startswith(section) for h in _headings(notebook)), \
+                f"{e['id']} cites section {section!r} of {notebook}, which has no such heading"
+            cited[e["id"]] += 1
+        for data_file in re.findall(r"data/[\w.]+", e["evidence"]):
+            assert (ROOT / data_file).is_file(), f"{e['id']} cites {data_file}, which does not exist"
+        assert cited[e["id"]], f"{e['id']}: evidence {e['evidence']!r} names no test or notebook section"
+    assert sum(cited.values()) >= 40
+
+
+def test_every_erratum_has_a_kind_and_the_reviewed_ones_a_reason():
+    entries = errata()
+    kinds = Counter(e["kind"] for e in entries)
+    assert set(kinds) == set(ERRATUM_KINDS) and sum(kinds.values()) == len(entries)
+    # the entries issue 11 asked to re-examine say why they are what they are
+    for e in entries:
+        if e["id"] in ("E07", "E18", "E21", "E22", "E23", "E24", "E32"):
+            assert len(e.get("review", "")) > 40, e["id"]
+
+
+def _errata_file(tmp_path, **changes):
+    src = (ROOT / "data" / "errata.toml").read_text()
+    first = src.index("[[erratum]]")
+    second = src.index("[[erratum]]", first + 1)
+    entry = src[first:second]
+    for key, value in changes.items():
+        entry = re.sub(rf"^{key} = .*\n", "" if value is None else f"{key} = {value}\n", entry,
+                       flags=re.M)
+    path = tmp_path / "errata.toml"
+    path.write_text(entry)
+    return path
+
+
+def test_bad_errata_entries_name_file_entry_and_field(tmp_path):
+    assert errata(_errata_file(tmp_path))[0]["kind"] == "error"
+    with pytest.raises(DataFileError, match=r"errata\.toml, erratum 'E01', field 'kind': 'typo' is "
+                                            r"not one of 'error', 'inconsistency', 'gap', 'remark'"):
+        errata(_errata_file(tmp_path, kind='"typo"'))
+    with pytest.raises(DataFileError, match=r"erratum 'E01': missing field\(s\) \['kind'\]"):
+        errata(_errata_file(tmp_path, kind=None))
+    with pytest.raises(DataFileError, match=r"erratum 'E01': unknown field\(s\) \['reason'\]"):
+        errata(_errata_file(tmp_path, id='"E01"\nreason = "x"'))
+    with pytest.raises(DataFileError, match=r"erratum #1: missing field\(s\) \['id'\]"):
+        errata(_errata_file(tmp_path, id=None))
+
+
+def _counts():
+    kinds = Counter(e["kind"] for e in errata())
+    return {"errata": kinds["error"] + kinds["inconsistency"], **kinds}
+
+
+def test_readme_counts_errata_as_errors_and_inconsistencies():
+    intro = " ".join((ROOT / "README.md").read_text().split("\n## ")[0].split())
+    m = re.search(r"(\d+) errata, (\d+) printed errors and (\d+) inconsistencies", intro)
+    assert m, "the README's intro does not count the errata"
+    n = _counts()
+    assert [int(v) for v in m.groups()] == [n["errata"], n["error"], n["inconsistency"]]
+    assert re.search(rf"\b{n['gap']} gaps\b", intro) and re.search(rf"\b{n['remark']} remarks\b", intro)
+
+
+def test_errata_notebook_groups_and_counts_by_kind():
+    """The committed outputs of 90_errata list each entry under its kind, with the counts."""
+    cells = json.loads((ROOT / "notebooks" / "90_errata.ipynb").read_text())["cells"]
+    texts, tables = [], []
+    for c in cells:
+        for out in c.get("outputs", []):
+            texts.append("".join(out.get("text", "")))
+            tables.append("".join(out.get("data", {}).get("text/markdown", "")))
+    n = _counts()
+    line = (f"{len(errata())} entries: {n['errata']} errata ({n['error']} errors, "
+            f"{n['inconsistency']} inconsistencies), {n['gap']} gaps, {n['remark']} remarks")
+    assert any(line in t for t in texts), line
+    for kind in ERRATUM_KINDS:
+        table = next((t for t in tables if f"`{kind}`" in t.split("\n", 1)[0]), None)
+        assert table is not None, f"no table of the kind {kind!r}"
+        listed = re.findall(r"^\| (E\d+) \|", table, flags=re.M)
+        assert listed == [e["id"] for e in errata() if e["kind"] == kind], kind
+
+
+def test_E16_tables_4_4_and_5_1_differ_only_in_K():
+    a, b = gain_set("4.4"), gain_set("5.1", law="ISMC", setting="implementation")
+    assert a.values.keys() == b.values.keys()
+    assert {k for k in a.values if a.values[k] != b.values[k]} == {"K"}
+
+
+def test_E07_z0_zero_satisfies_329_at_the_examples_start():
+    """The pendulum example starts at x(0) = 0, where sigma0 = 0: its z(0) = 0 is (3.29).
+    From another start z(0) = 0 leaves sigma(0) = sigma0(x(0)) and a reaching phase."""
+    law = smclab.ISMC.from_poles(c=(2.0,), poles=[-2.0, -3.0], K=5.0)
+    printed = law.with_initial_state(z=0.0)
+    pend = smclab.Pendulum()
+    d = lambda t: 0.2 + 0.2 * np.sin(2 * t)       # noqa: E731
+    runs = [smclab.simulate(pend, lw, [0.0, 0.0], 1.0, disturbance=d) for lw in (law, printed)]
+    assert runs[0].sigma[0] == 0.0
+    np.testing.assert_array_equal(runs[0].x, runs[1].x)
+    away = smclab.simulate(pend, printed, [1.0, 0.0], 1.0, disturbance=d)
+    assert away.sigma[0] == pytest.approx(2.0)          # c1 theta(0)
