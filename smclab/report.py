@@ -9,7 +9,9 @@ A report run does, for every selected notebook in ``notebooks/``:
 1. check the requested parameters against the notebook's tagged
    ``parameters`` cell (:func:`resolve_parameters`) -- before anything runs;
 2. execute it with papermill, in the notebook's own folder, writing the
-   executed notebook to a temporary file (:func:`run_notebook`);
+   executed notebook to a temporary file (:func:`run_notebook`), in a kernel
+   whose figures are inline whatever ``MPLBACKEND`` says (:data:`KERNEL_ENV`),
+   and fail it if it shows fewer figures than the committed notebook;
 3. render that notebook to HTML with nbconvert, MathJax served from the
    report folder so equations render offline;
 4. move the executed ``.ipynb`` and the ``.html`` over the previous report
@@ -678,18 +680,26 @@ def resolve_parameters(
 
 
 # --------------------------------------------------------------------------
-# Kernels: always this environment's Python
+# Kernels: always this environment's Python, always inline figures
 # --------------------------------------------------------------------------
+
+#: Set in the environment of every kernel the suite starts: ``smclab report``,
+#: ``smclab refresh`` and nbval (the root conftest.py). With ``MPLBACKEND=Agg``
+#: exported, as on many headless servers and CI systems, ``plt.show()`` in a
+#: kernel would display nothing and the figures would silently be lost; this is
+#: the backend ipykernel chooses when MPLBACKEND is unset.
+KERNEL_ENV = {"MPLBACKEND": "module://matplotlib_inline.backend_inline"}
 
 
 @functools.cache
 def _kernel_manager_class():
-    """A jupyter_client kernel manager that starts ``python3`` with ``sys.executable``.
+    """A jupyter_client kernel manager for the suite's kernels.
 
-    A ``python3`` kernelspec found first on the Jupyter path (say in
-    ``~/.local/share/jupyter``) may point at another interpreter, where
-    smclab or the pinned versions are missing. nbval's ``--nbval-current-env``
-    does the same for the tests.
+    It starts ``python3`` with ``sys.executable``: a ``python3`` kernelspec
+    found first on the Jupyter path (say in ``~/.local/share/jupyter``) may
+    point at another interpreter, where smclab or the pinned versions are
+    missing; nbval's ``--nbval-current-env`` does the same for the tests. And
+    every kernel it starts has :data:`KERNEL_ENV` in its environment.
     """
     import zmq
     from ipykernel.kernelspec import RESOURCES, get_kernel_dict
@@ -700,8 +710,12 @@ def _kernel_manager_class():
     class CurrentEnvKernelSpecManager(KernelSpecManager):
         def get_kernel_spec(self, kernel_name):
             if kernel_name == NATIVE_KERNEL_NAME:
-                return self.kernel_spec_class(resource_dir=RESOURCES, **get_kernel_dict())
-            return super().get_kernel_spec(kernel_name)
+                spec = self.kernel_spec_class(resource_dir=RESOURCES, **get_kernel_dict())
+            else:
+                spec = super().get_kernel_spec(kernel_name)
+            # jupyter_client lays a kernelspec's env over os.environ when it launches
+            spec.env = {**spec.env, **KERNEL_ENV}
+            return spec
 
     class CurrentEnvKernelManager(AsyncKernelManager):
         @default("kernel_spec_manager")
@@ -821,8 +835,10 @@ def run_notebook(
     Returns
     -------
     NotebookResult
-        ``status="failed"`` with the exception when the notebook raised;
-        its executed copy and HTML are still written.
+        ``status="failed"`` with the exception when the notebook raised, or
+        with ``FiguresMissing`` when a cell showed fewer figures (image/png
+        outputs) than the committed notebook does; the executed copy and
+        HTML are still written.
 
     Notes
     -----
@@ -881,6 +897,8 @@ def run_notebook(
             result.duration_s = round(time.perf_counter() - start, 2)
             if not nb_tmp.exists():
                 raise _NothingToPublish  # papermill failed before writing anything
+            if result.status == "ok":
+                _check_figures(path, nb_tmp, result)
             html_tmp.write_text(_render_html(exporter, nb_tmp, result), encoding="utf-8")
         published = True
         result.ipynb, result.html = f"{name}.ipynb", f"{name}.html"
@@ -900,6 +918,38 @@ def run_notebook(
 
 class _NothingToPublish(Exception):
     """papermill failed before writing the executed notebook."""
+
+
+def _figures_per_cell(nb) -> list[tuple[int | None, int]]:
+    """``(execution count, number of image/png outputs)`` of each cell of `nb`
+    that its author wrote (the cells papermill adds are left out)."""
+    return [
+        (cell.get("execution_count"), sum("image/png" in out.get("data", {}) for out in cell.get("outputs", [])))
+        for cell in nb.cells
+        if not _RUN_TAGS & set(cell.metadata.get("tags", []))
+    ]
+
+
+def _check_figures(committed: Path, executed: Path, result: NotebookResult) -> None:
+    """Mark `result` failed if a cell of `executed` shows fewer figures than in `committed`.
+
+    A run can complete without error and still lose its figures (a kernel
+    whose matplotlib backend is not inline shows none); the committed
+    notebook says how many each cell should show.
+    """
+    import nbformat
+
+    before = _figures_per_cell(nbformat.read(committed, as_version=4))
+    after = _figures_per_cell(nbformat.read(executed, as_version=4))
+    lost = [(count, want - got) for (_, want), (count, got) in zip(before, after) if got < want]
+    if not lost:
+        return
+    cells = ", ".join(f"[{count}]" for count, _ in lost)
+    result.status, result.error_cell = "failed", lost[0][0]
+    result.error = (
+        f"FiguresMissing: {sum(n for _, n in lost)} of the {sum(n for _, n in before)} figures of the committed "
+        f"notebook were not produced, in cell(s) {cells}; a kernel whose matplotlib backend is not inline shows none"
+    )
 
 
 def _set_aside(path: Path) -> Path | None:
@@ -1157,7 +1207,7 @@ def refresh_notebook(path: str | os.PathLike, *, timeout: float | None = None) -
     """Re-execute a notebook in place with its default parameters.
 
     This is how committed outputs are made to match what nbval will compute:
-    same kernel (this environment's ``python3``), same working directory
+    same kernel (this environment's ``python3``, inline figures), same working directory
     (the notebook's folder), no injected parameters.
 
     Parameters

@@ -5,8 +5,6 @@ parameter values loaded from data/, so tests can check smclab's model and
 canonical form against it rather than against smclab itself.
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 import sympy as sp
@@ -17,18 +15,7 @@ import smclab
 # purpose), not notebooks whose committed outputs nbval should validate.
 collect_ignore = ["fixtures"]
 
-
-def pytest_configure(config):
-    """Find the nbval sanitize file from the repository root when pytest runs elsewhere."""
-    option = getattr(config.option, "nbval_sanitize_with", None)
-    if option and not Path(option).is_file() and (config.rootpath / option).is_file():
-        config.option.nbval_sanitize_with = str(config.rootpath / option)
-
-
-def pytest_sessionstart(session):
-    """Build matplotlib's font cache before any notebook kernel starts: on a fresh
-    machine its one-time notice on stderr would count as an nbval mismatch."""
-    import matplotlib.font_manager  # noqa: F401
+# nbval's set-up (kernel environment, sanitize file, font cache) is in the root conftest.py.
 
 
 @pytest.fixture(scope="session")

@@ -10,6 +10,7 @@ import contextlib
 import dataclasses
 import io
 import json
+import os
 import re
 import shlex
 import shutil
@@ -31,6 +32,8 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 FIXTURES = Path(__file__).parent / "fixtures" / "report"
 OK, FAILS = FIXTURES / "ok.ipynb", FIXTURES / "fails.ipynb"
+# Committed with its outputs (by `smclab refresh`): one figure in its first plotting cell, two in the second.
+PLOTS = Path(__file__).parent / "fixtures" / "figures" / "plots.ipynb"
 
 
 def run_cli(*args):
@@ -321,6 +324,65 @@ def test_kernels_run_on_this_python():
 
 
 # --------------------------------------------------------------------------
+# Figures: inline whatever MPLBACKEND says, and never lost silently
+# --------------------------------------------------------------------------
+
+
+def _figures(path):
+    """image/png outputs per code cell of a notebook, without the cell papermill injects."""
+    nb = nbformat.read(path, as_version=4)
+    return [sum("image/png" in o.get("data", {}) for o in c.outputs) for c in nb.cells
+            if c.cell_type == "code" and "injected-parameters" not in c.metadata.get("tags", [])]
+
+
+def test_figure_fixture_is_committed_with_its_figures():
+    assert _figures(PLOTS) == [0, 1, 2]  # parameters, one plt.show(), two plt.show()
+
+
+def test_report_shows_the_figures_with_mplbackend_agg(tmp_path, monkeypatch):
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    code, out, _ = run_cli("report", "--notebooks", PLOTS.parent, "--out", tmp_path, "--no-progress")
+    assert code == 0, out
+    assert _figures(tmp_path / "plots.ipynb") == [0, 1, 2]
+    assert len(re.findall(r'<img [^>]*src="data:image/png;base64,', (tmp_path / "plots.html").read_text())) == 3
+
+
+def test_refresh_shows_the_figures_with_mplbackend_agg(tmp_path, monkeypatch):
+    nb = nbformat.read(PLOTS, as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            cell.outputs, cell.execution_count = [], None  # so that every figure comes from this run
+    nbformat.write(nb, tmp_path / "plots.ipynb")
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    assert run_cli("refresh", "--notebooks", tmp_path)[0] == 0
+    assert _figures(tmp_path / "plots.ipynb") == [0, 1, 2]
+
+
+def test_report_fails_a_notebook_that_loses_its_figures(tmp_path, monkeypatch):
+    """Kernels on Agg (what MPLBACKEND=Agg did before KERNEL_ENV): every cell runs,
+    no figure is shown, and the run must not call that ok."""
+    monkeypatch.setattr(rp, "KERNEL_ENV", {"MPLBACKEND": "Agg"})
+    code, out, _ = run_cli("report", "--notebooks", PLOTS.parent, "--out", tmp_path, "--no-progress")
+    assert code == cli.EXIT_FAILED
+    # In [1] parameters, In [2] papermill's injected cell, In [3] and In [4] the plots
+    assert ("FAILED plots: FiguresMissing: 3 of the 3 figures of the committed notebook were not produced, "
+            "in cell(s) [3], [4]") in out
+    row, = json.loads((tmp_path / "index.json").read_text())["notebooks"]
+    assert (row["status"], row["error_cell"]) == ("failed", 3)
+    assert _figures(tmp_path / "plots.ipynb") == [0, 0, 0] and (tmp_path / "plots.html").exists()
+
+
+def test_nbval_shows_the_figures_with_mplbackend_agg():
+    """The root conftest.py gives nbval's kernels the inline backend."""
+    assert sum(_figures(NOTEBOOKS / "00_template.ipynb")) >= 1, "the template shows a figure"
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-q", "notebooks/00_template.ipynb"],
+        cwd=ROOT, env={**os.environ, "MPLBACKEND": "Agg"}, capture_output=True, text=True, timeout=300,
+    )
+    assert result.returncode == 0, result.stdout[-3000:]
+
+
+# --------------------------------------------------------------------------
 # write_results
 # --------------------------------------------------------------------------
 
@@ -457,6 +519,7 @@ def test_stale_committed_output_makes_nbval_fail(tmp_path):
         [sys.executable, "-m", "pytest", "-c", str(tmp_path / "pytest.ini"), "-p", "no:cacheprovider",
          *_project_options(), "-rA", "fresh.ipynb", "stale.ipynb"],
         cwd=tmp_path, capture_output=True, text=True, timeout=300,
+        env={**os.environ, **rp.KERNEL_ENV},  # the root conftest.py is kept out too
     )
     summary = [line for line in result.stdout.splitlines() if line.startswith(("PASSED", "FAILED", "ERROR"))]
     assert result.returncode == 1, result.stdout[-3000:]

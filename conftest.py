@@ -1,0 +1,45 @@
+"""Repository-wide pytest set-up, for nbval over notebooks/ above all.
+
+It sits at the root, not in tests/, so that ``python -m pytest notebooks/NAME.ipynb``
+(from any folder) loads it as well as ``python -m pytest`` does; tests/conftest.py
+holds what the unit tests share.
+
+* Kernels show their figures inline, whatever MPLBACKEND the caller exported
+  (with ``MPLBACKEND=Agg`` a kernel's ``plt.show()`` displays nothing, and every
+  plotting cell fails with "Missing output fields"). nbval starts a notebook's
+  kernel while setting up its first cell, with a copy of this process'
+  environment; the kernels of ``smclab report`` and ``smclab refresh`` get the
+  same variables (:data:`smclab.report.KERNEL_ENV`). The hook below sets them
+  only while a notebook's cell is set up, so pytest's own process keeps its
+  environment.
+* The sanitize file named in pyproject.toml is found from the repository's root
+  when pytest runs elsewhere.
+* matplotlib's font cache is built before any kernel starts: on a fresh machine
+  its one-time notice on stderr would count as an nbval mismatch.
+"""
+
+from pathlib import Path
+
+import pytest
+
+from smclab.report import KERNEL_ENV
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_setup(item):
+    if item.path.suffix != ".ipynb":
+        return (yield)
+    with pytest.MonkeyPatch.context() as env:
+        for name, value in KERNEL_ENV.items():
+            env.setenv(name, value)
+        return (yield)
+
+
+def pytest_configure(config):
+    option = getattr(config.option, "nbval_sanitize_with", None)
+    if option and not Path(option).is_file() and (config.rootpath / option).is_file():
+        config.option.nbval_sanitize_with = str(config.rootpath / option)
+
+
+def pytest_sessionstart(session):
+    import matplotlib.font_manager  # noqa: F401
