@@ -11,19 +11,40 @@ simulator, metrics and plots. The public names are importable from here::
     plant = smclab.BallBeam()                      # (4.44), Table 4.1 from data/
     law = gain_set("4.3").make_law(reference=0.22)  # ISMC with Table 4.3's gains
     res = smclab.simulate(plant, law, [0.4, 0, 0, 0], t_final=15.0, Ts=1e-3)
+
+Submodules load on first use (PEP 562): ``import smclab`` itself imports
+nothing heavy, so ``python -m smclab --help`` and a notebook's
+``from smclab.report import write_results`` do not pay for python-control,
+sympy and matplotlib.
 """
 
-from . import metrics, plots, sensors
-from .data import DataFileError
-from .laws import (FOSMC, FTSMC, ISMC, CascadeISMC, CascadeModel, Law, PolePlacement,
-                   SmoothSuperTwisting, SuperTwisting, chain_of_integrators, place_gains)
-from .models import BallBeam, InertiaWheelPendulum, Integrator, Model, Pendulum
-from .normal_form import NormalForm
-from .params import BallBeamParams, InertiaWheelParams, PendulumParams
-from .reference import Constant, Piecewise, Sinusoid
-from .simulate import RunStatus, SimulationError, SimulationResult, simulate
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
+
+#: Public name -> the submodule that defines it.
+_EXPORTS = {
+    "BallBeam": "models", "Pendulum": "models", "InertiaWheelPendulum": "models",
+    "Integrator": "models", "Model": "models",
+    "BallBeamParams": "params", "PendulumParams": "params", "InertiaWheelParams": "params",
+    "DataFileError": "data",
+    "NormalForm": "normal_form",
+    "Law": "laws", "FOSMC": "laws", "SuperTwisting": "laws", "SmoothSuperTwisting": "laws",
+    "ISMC": "laws", "FTSMC": "laws", "PolePlacement": "laws", "place_gains": "laws",
+    "chain_of_integrators": "laws", "CascadeISMC": "laws", "CascadeModel": "laws",
+    "Constant": "reference", "Piecewise": "reference", "Sinusoid": "reference",
+    "simulate": "simulate", "SimulationResult": "simulate", "RunStatus": "simulate",
+    "SimulationError": "simulate",
+}
+#: Submodules reachable as attributes of the package (``smclab.metrics``, ...); not
+#: ``simulate``, which names the function (the module is ``sys.modules["smclab.simulate"]``).
+_SUBMODULES = ("animation", "data", "gains", "laws", "metrics", "models", "normal_form", "params",
+               "phase", "plots", "reference", "report", "sensors")
 
 __all__ = [
     "BallBeam", "Pendulum", "InertiaWheelPendulum", "Integrator", "Model",
@@ -35,3 +56,48 @@ __all__ = [
     "Constant", "Piecewise", "Sinusoid",
     "simulate", "SimulationResult", "RunStatus", "SimulationError",
 ]
+
+
+class _Package(types.ModuleType):
+    """smclab's module type: ``smclab.simulate`` stays the function.
+
+    Whenever the import system loads a submodule it binds it to the package's
+    attribute of the same name, here after a lazy ``smclab.simulate`` lookup
+    or any ``from smclab.simulate import ...``; a public name defined by the
+    submodule of the same name is bound instead.
+    """
+
+    def __setattr__(self, name, value):
+        if isinstance(value, types.ModuleType) and value.__name__ == f"{__name__}.{name}" and name in _EXPORTS:
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value  # cached: later lookups do not come here
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__, *_SUBMODULES})
+
+
+if TYPE_CHECKING:  # what the names are, for type checkers and IDEs
+    from . import metrics, plots, sensors
+    from .data import DataFileError
+    from .laws import (FOSMC, FTSMC, ISMC, CascadeISMC, CascadeModel, Law, PolePlacement,
+                       SmoothSuperTwisting, SuperTwisting, chain_of_integrators, place_gains)
+    from .models import BallBeam, InertiaWheelPendulum, Integrator, Model, Pendulum
+    from .normal_form import NormalForm
+    from .params import BallBeamParams, InertiaWheelParams, PendulumParams
+    from .reference import Constant, Piecewise, Sinusoid
+    from .simulate import RunStatus, SimulationError, SimulationResult, simulate

@@ -8,7 +8,11 @@ first-order SMC (Table 5.1, simulation gains) for 15 s at Ts = 1 ms
 * with :func:`control.input_output_response` on the same closed loop
   (continuous-time, as python-control has no zero-order-hold path),
 
-and prints seconds per run and the throughput ratio.
+and prints seconds per run and the throughput ratio. It also times, in fresh
+interpreters, ``import smclab`` (lazy: nothing heavy), the same import followed
+by every public name (what ``import smclab`` loaded before it was lazy),
+``from smclab.report import write_results`` (what each notebook imports) and
+``python -m smclab --help``; ``--import-only`` prints just these.
 """
 
 from __future__ import annotations
@@ -16,6 +20,8 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import subprocess
+import sys
 import time
 
 import control
@@ -35,12 +41,43 @@ def _best_of(fn, repeat):
     return min(times)
 
 
+#: (label, arguments of a fresh ``python``) for the import-time table.
+IMPORTS = (
+    ("python -c pass (the interpreter alone)", ["-c", "pass"]),
+    ("import smclab", ["-c", "import smclab"]),
+    ("import smclab, then every public name (the eager import of before)",
+     ["-c", "import smclab\nfor name in smclab.__all__: getattr(smclab, name)"]),
+    ("from smclab.report import write_results", ["-c", "from smclab.report import write_results"]),
+    ("python -m smclab --help", ["-m", "smclab", "--help"]),
+)
+
+
+def import_times(repeat=5):
+    """Best wall time, in seconds, of a fresh interpreter running each of :data:`IMPORTS`."""
+    def run(arguments):
+        subprocess.run([sys.executable, *arguments], check=True, stdout=subprocess.DEVNULL)
+    return {label: _best_of(lambda: run(arguments), repeat) for label, arguments in IMPORTS}
+
+
+def _print_import_times(repeat=5):
+    times = import_times(repeat)
+    print(f"{'fresh interpreter, best of ' + str(repeat):<70}{'s':>8}")
+    for label, seconds in times.items():
+        print(f"{label:<70}{seconds:>8.3f}")
+    lazy, eager = times["import smclab"], times[IMPORTS[2][0]]
+    print(f"import smclab takes {lazy / eager:.1%} of the eager import")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--runs", type=int, default=1000, help="batch size (default 1000)")
     parser.add_argument("--skip-control", action="store_true",
                         help="skip the (slow) input_output_response measurement")
+    parser.add_argument("--import-only", action="store_true", help="time the imports only")
     args = parser.parse_args(argv)
+    if args.import_only:
+        _print_import_times()
+        return
 
     sp = scenario("set_point")
     x0, t_final, Ts = np.array(sp["x0"]), sp["t_final"], 1e-3
@@ -86,6 +123,8 @@ def main(argv=None):
         print(f"final ball position: smclab {res.x[0, 0, -1]:.4f} m, python-control "
               f"{resp.states[0, -1]:.4f} m (r_d = {sp['r_d']:g} m)")
     print(f"batch runs finished: {finished} of {args.runs}")
+    print()
+    _print_import_times()
 
 
 if __name__ == "__main__":
