@@ -5,7 +5,8 @@
 outputs committed with them are the ones nbval will compute.
 
 Exit status: 0 all went well, 1 a notebook failed, 2 the request was
-wrong (unknown notebook or parameter, bad value, bad file), 130 interrupted.
+wrong (unknown notebook or parameter, bad value, bad file, the report extra
+not installed), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -19,6 +20,9 @@ from . import __version__
 from . import report as rp
 
 EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 1, 2, 130
+#: Modules of smclab's ``report`` extra (pyproject.toml), imported only when a command runs.
+_REPORT_MODULES = {"papermill", "nbclient", "nbformat", "nbconvert", "jinja2", "yaml", "jupyter_client",
+                   "ipykernel", "zmq", "traitlets", "matplotlib_inline", "jupyter_server_mathjax"}
 
 
 class _Assign(argparse.Action):
@@ -168,6 +172,13 @@ def main(argv: list[str] | None = None) -> int:
         return args.handler(args)
     except rp.ReportError as exc:
         print(f"smclab {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except ModuleNotFoundError as exc:
+        if (exc.name or "").partition(".")[0] not in _REPORT_MODULES:
+            raise
+        print(f"smclab {args.command}: error: {exc.name} is not installed; `smclab {args.command}` needs "
+              "smclab's report extra: pip install 'smclab[report]' (or pip install -r environment.txt)",
+              file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"smclab {args.command}: interrupted; reports not finished were left as they were", file=sys.stderr)

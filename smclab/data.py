@@ -9,12 +9,17 @@ names the file, the row and the column.
 from __future__ import annotations
 
 import csv
+import importlib.resources
 import math
 import os
 import tomllib
 from pathlib import Path
 
 __all__ = ["DataFileError", "data_dir", "read_table", "read_scenarios", "scenario", "errata"]
+
+
+#: Where a built wheel keeps the repository's ``data/`` (pyproject.toml maps it there).
+_SHIPPED = "_data"
 
 
 class DataFileError(ValueError):
@@ -24,21 +29,34 @@ class DataFileError(ValueError):
 def data_dir() -> Path:
     """Folder holding the thesis' tables.
 
-    ``$SMCLAB_DATA`` if set, else the ``data/`` folder next to the installed
-    (editable) ``smclab`` package.
+    In this order: ``$SMCLAB_DATA`` if set; the tables shipped inside the
+    installed package (a wheel or ``pip install .`` holds the repository's
+    ``data/`` as ``smclab/_data``, found with :mod:`importlib.resources`);
+    the repository's ``data/`` next to the package (an editable install,
+    where ``data/`` stays at the top of the checkout).
     """
     env = os.environ.get("SMCLAB_DATA")
-    path = Path(env) if env else Path(__file__).resolve().parent.parent / "data"
-    if not path.is_dir():
-        raise DataFileError(
-            f"data folder {path} not found: install smclab editable from its "
-            "repository (pip install -r environment.txt) or set SMCLAB_DATA")
-    return path
+    if env:
+        path = Path(env)
+        if not path.is_dir():
+            raise DataFileError(f"SMCLAB_DATA = {env!r} is not a folder; it must name the folder of the thesis' tables")
+        return path
+    shipped = importlib.resources.files(__package__) / _SHIPPED
+    if shipped.is_dir():
+        return Path(str(shipped))
+    checkout = Path(__file__).resolve().parent.parent / "data"
+    if checkout.is_dir():
+        return checkout
+    raise DataFileError(
+        f"the thesis' tables are missing: neither {shipped} (an installed smclab) nor {checkout} "
+        "(a checkout) exists; reinstall smclab, or set SMCLAB_DATA to a folder holding them")
 
 
 def _resolve(name: str | os.PathLike) -> Path:
+    """A bare file name is looked up in :func:`data_dir`, whatever the working
+    folder holds; a path with a folder part is used as given."""
     path = Path(name)
-    if not path.is_absolute() and not path.exists():
+    if path.name == os.fspath(name):
         path = data_dir() / path
     if not path.is_file():
         raise DataFileError(f"{path}: no such data file")
