@@ -12,6 +12,7 @@ import pytest
 
 import smclab
 from smclab import metrics, phase
+from helpers import assert_below_bounds
 
 PEND = smclab.Pendulum()
 P = PEND.params
@@ -247,7 +248,6 @@ def test_sliding_accuracy_slopes_on_the_pendulum():
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "03_sliding_mode_fundamentals.ipynb"
 
 
-@pytest.mark.skipif(not NOTEBOOK.exists(), reason="notebook not present")
 def test_notebook_writes_the_promised_results(tmp_path):
     """A short report run (reduced horizons) writes the keys the issue promises, with sane values."""
     from smclab import report
@@ -264,9 +264,13 @@ def test_notebook_writes_the_promised_results(tmp_path):
     assert data["accuracy_slope_sta"] == pytest.approx(2.0, abs=0.3)
     conv = data["sta_convergence"]
     assert len(conv["ring_times"]) == 6
-    for name, bound in conv["bounds"].items():
-        measured = conv["ring_times_perturbed"] if "L$" in name else conv["ring_times"]
-        assert all(b is None or m <= b for m, b in zip(measured, bound)), name
+    # Lyapunov bounds on the convergence time (phase.sta_time_bound): at these gains every one
+    # is certified (finite) and holds, for the free STA and, with |dp/dt| <= L, the perturbed one.
+    perturbed = {name: bound for name, bound in conv["bounds"].items() if "L$" in name}
+    free = {name: bound for name, bound in conv["bounds"].items() if name not in perturbed}
+    assert len(free) == 3 and len(perturbed) == 2, sorted(conv["bounds"])
+    assert_below_bounds(conv["ring_times"], free)
+    assert_below_bounds(conv["ring_times_perturbed"], perturbed)
     assert set(data["ssta_convergence"]) == {"mu=2", "mu=3"}
     assert data["chattering_index"]["fosmc_sliding"] > 100 * max(data["chattering_index"]["sta_Ts_list"])
     assert data["ismc"]["sigma0"] == 0.0

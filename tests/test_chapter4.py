@@ -13,24 +13,11 @@ import smclab
 from smclab import report as rp
 from smclab.data import errata, scenario
 from smclab.gains import gain_set
+from helpers import routh_hurwitz
 
 ROOT = Path(__file__).resolve().parents[1]
 NB = ROOT / "notebooks" / "04_ismc_ball_beam.ipynb"
 RIG = scenario("rig")
-
-
-def routh_hurwitz(coeffs):
-    """Routh's criterion (no python-control), highest power first."""
-    a = [float(c) for c in coeffs]
-    rows = [a[0::2], a[1::2]]
-    width = len(rows[0])
-    rows = [r + [0.0] * (width - len(r)) for r in rows]
-    for _ in range(len(a) - 2):
-        r0, r1 = rows[-2], rows[-1]
-        if r1[0] == 0:
-            return False
-        rows.append([(r1[0] * r0[i + 1] - r0[0] * r1[i + 1]) / r1[0] for i in range(width - 1)] + [0.0])
-    return all(r[0] > 0 for r in rows[:len(a)])
 
 
 # -- facts of Chapter 4, without the notebook ------------------------------------------

@@ -7,25 +7,7 @@ import pytest
 
 import smclab
 from smclab.gains import gain_set, gain_sets
-
-
-def routh_hurwitz(coeffs):
-    """Routh's criterion, written here independently of python-control."""
-    a = [float(c) for c in coeffs]
-    if a[0] < 0:
-        a = [-c for c in a]
-    rows = [a[0::2], a[1::2]]
-    n = len(a)
-    width = len(rows[0])
-    rows = [r + [0.0] * (width - len(r)) for r in rows]
-    for _ in range(n - 2):
-        r0, r1 = rows[-2], rows[-1]
-        if r1[0] == 0:
-            return False
-        rows.append([(r1[0] * r0[i + 1] - r0[0] * r1[i + 1]) / r1[0]
-                     for i in range(width - 1)] + [0.0])
-    return all(r[0] > 0 for r in rows[:n])
-
+from helpers import routh_hurwitz
 
 THESIS_VERDICT = {   # (table, law, setting) -> Hurwitz in the printed index order?
     ("4.2", "ISMC", "simulation"): False, ("4.3", "ISMC", "simulation"): True,

@@ -4,28 +4,11 @@ import control
 import numpy as np
 import pytest
 import sympy as sp
+from scipy.integrate import solve_ivp
 
 import smclab
 from conftest import random_ball_beam_states
-
-
-def euler_lagrange(T, V, q, dq, ddq, Q):
-    """Accelerations solving d/dt dL/ddq - dL/dq = Q for L = T - V."""
-    Lag = T - V
-    t = sp.Symbol("t")
-    path = {qi: sp.Function(f"f{i}")(t) for i, qi in enumerate(q)}
-    back = {}
-    for i, qi in enumerate(q):
-        back[path[qi].diff(t, 2)] = ddq[i]
-        back[path[qi].diff(t)] = dq[i]
-        back[path[qi]] = qi
-    eqs = []
-    for qi, dqi, Qi in zip(q, dq, Q):
-        dL = sp.diff(Lag, dqi).subs(dict(zip(dq, [path[x].diff(t) for x in q])))
-        dL = dL.subs(path)
-        ddt = sp.diff(dL, t).subs(back)
-        eqs.append(sp.Eq(ddt - sp.diff(Lag, qi), Qi))
-    return sp.solve(eqs, ddq, dict=True)[0]
+from helpers import euler_lagrange
 
 
 def test_ball_beam_full_model_is_the_euler_lagrange_equations():
@@ -98,17 +81,23 @@ def test_domain_constraints_name_the_violation():
     assert c.message(0.45) == "ball on the beam violated: r = 0.45 m (needs 0 <= r <= L = 0.4 m)"
 
 
-def test_to_nlsys_agrees_with_rhs(rng):
-    plant = smclab.BallBeam()
-    sys = plant.to_nlsys()
+def test_to_nlsys_is_the_thesis_model_in_python_control(thesis_ball_beam, rng):
+    """The nlsys' dynamics and output are (4.44) and y = r as transcribed in conftest, and
+    python-control's simulation of the open loop follows scipy's solve_ivp of that transcription."""
+    tb = thesis_ball_beam
+    f = sp.lambdify((tb["x"], tb["u"]), tb["rhs"], "numpy")
+    sys = smclab.BallBeam().to_nlsys()
     assert isinstance(sys, control.NonlinearIOSystem)
-    x = random_ball_beam_states(rng, 1)[:, 0]
-    np.testing.assert_allclose(sys._rhs(0.0, x, [0.7]), plant.rhs(0.0, x, 0.7))
-    # python-control's own simulation of the open loop, held input
-    resp = control.input_output_response(sys, np.linspace(0, 0.5, 51), U=0.4,
-                                         X0=[0.2, 0, 0, 0])
-    assert resp.outputs.shape == (51,)
-    assert np.all(np.isfinite(resp.states))
+    assert (sys.nstates, sys.ninputs, sys.noutputs) == (4, 1, 1)
+    for x, u in zip(random_ball_beam_states(rng, 5).T, rng.uniform(-5, 5, 5)):
+        np.testing.assert_allclose(sys.dynamics(0.0, x, [u]), np.ravel(f(x, u)), rtol=1e-12)
+        np.testing.assert_allclose(sys.output(0.0, x, [u]), [x[0]], rtol=1e-15)
+    T, x0, u = np.linspace(0, 1.0, 101), [0.2, 0.0, 0.0, 0.0], 2.0   # input held; the ball rolls
+    resp = control.input_output_response(sys, T, U=u, X0=x0, solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-12})
+    ref = solve_ivp(lambda t, x: np.ravel(f(x, u)), (0, T[-1]), x0, t_eval=T, rtol=1e-10, atol=1e-12)
+    assert np.ptp(ref.y[0]) > 0.02 and np.ptp(ref.y[2]) > 0.04, "compare motions, not two resting states"
+    np.testing.assert_allclose(resp.states, ref.y, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(resp.outputs, ref.y[0], rtol=1e-6, atol=1e-9)
 
 
 def test_batched_parameters_give_one_plant_per_run():

@@ -7,6 +7,7 @@ import sympy as sp
 
 import smclab
 from conftest import random_ball_beam_states
+from helpers import euler_lagrange
 
 
 @pytest.fixture(scope="module")
@@ -118,3 +119,41 @@ def test_pendulum_canonical_form_is_that_of_39_with_the_right_sign():
     xi, phi, gamma = smclab.Pendulum().normal_form.evaluate(x)
     assert phi == pytest.approx(-p.g / p.l * np.sin(0.7))
     assert gamma == pytest.approx(1 / (p.m * p.l ** 2))
+
+
+def test_inertia_wheel_pendulum_xi_phi_gamma_from_euler_lagrange(rng):
+    """(2.1) from the bodies' energies (raw values of data/inertia_wheel_params.csv, not
+    smclab's d11, d12, mgl or vector field), y from the momentum of the unactuated q1,
+    and xi, phi, gamma by repeated time derivatives of y."""
+    p = smclab.InertiaWheelParams.from_table()
+    # exact rationals of the table's decimals, so that cancellations are exact
+    m1, l1, lc1, I1, m2, I2, g = (sp.Rational(repr(getattr(p, k))) for k in ("m_1", "l_1", "l_c1", "I_1", "m_2", "I_2", "g"))
+    q1, dq1, q2, dq2, a1, a2, tau = sp.symbols("q1 dq1 q2 dq2 a1 a2 tau", real=True)
+    # pendulum about its pivot, wheel's centre at l1 on it, wheel turning at q1' + q2' (q2 relative)
+    T = (sp.Rational(1, 2) * (m1 * lc1**2 + I1 + m2 * l1**2) * dq1**2
+         + sp.Rational(1, 2) * I2 * (dq1 + dq2)**2)
+    V = (m1 * lc1 + m2 * l1) * g * sp.cos(q1)  # upright at q1 = 0
+    acc = euler_lagrange(T, V, (q1, q2), (dq1, dq2), (a1, a2), (0, tau))  # motor torque on the wheel
+    x = (q1, dq1, q2, dq2)
+    F = (dq1, acc[a1], dq2, acc[a2])
+    # The inertia matrix is constant, so y = M11 q1 + M12 q2 has y' = dT/dq1', the momentum of q1,
+    # and y'' = dL/dq1, the gravity torque: tau reaches y only in y''''.
+    y = sp.diff(T, dq1, dq1) * q1 + sp.diff(T, dq1, dq2) * q2
+    ys = [y]
+    for _ in range(4):
+        ys.append(sp.expand(sum(sp.diff(ys[-1], xi) * Fi for xi, Fi in zip(x, F))))
+    assert all(sp.simplify(sp.diff(yk, tau)) == 0 for yk in ys[:4])
+    gamma = sp.simplify(sp.diff(ys[4], tau))
+    phi = ys[4].subs(tau, 0)
+    assert gamma != 0
+    derived = sp.lambdify([x], [*ys[:4], phi, gamma], "numpy")
+
+    plant = smclab.InertiaWheelPendulum()
+    X = np.vstack([rng.uniform(-1.4, 1.4, 200), rng.uniform(-3, 3, 200),
+                   rng.uniform(-10, 10, 200), rng.uniform(-50, 50, 200)])   # |q1| < pi/2
+    xi_s, phi_s, gamma_s = plant.normal_form.evaluate(X)
+    ref = [np.broadcast_to(np.asarray(v, dtype=float), (200,)) for v in derived(X)]
+    np.testing.assert_allclose(plant.output(X), ref[0], rtol=1e-12)
+    np.testing.assert_allclose(xi_s, np.array(ref[:4]), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(phi_s, ref[4], rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(gamma_s, ref[5], rtol=1e-10)
