@@ -15,6 +15,7 @@ from helpers import assert_below_bounds, euler_lagrange, routh_hurwitz
     ([1, 2, 3, 7], False),
     ([1, 1, 1, 1], False),           # (s + 1)(s^2 + 1)
     ([1, 0, 1], False),              # s^2 + 1
+    ([1, 3, 2, 0], False),           # s (s + 1)(s + 2): a root at the origin
     ([-1, -3, -2], True),            # -(s + 1)(s + 2): the sign of the polynomial does not matter
     ([1, 4, 6, 4, 1], True),         # (s + 1)^4
     ([1, 2, 3, 4, 5], False),        # two roots in the right half-plane
