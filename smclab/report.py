@@ -1207,8 +1207,8 @@ def refresh_notebook(path: str | os.PathLike, *, timeout: float | None = None) -
     """Re-execute a notebook in place with its default parameters.
 
     This is how committed outputs are made to match what nbval will compute:
-    same kernel (this environment's ``python3``, inline figures), same working directory
-    (the notebook's folder), no injected parameters.
+    same kernel (this environment's ``python3``, inline figures), same
+    working directory (the notebook's folder), no injected parameters.
 
     Parameters
     ----------

@@ -4,6 +4,7 @@ JSON results, strict nbval over the committed notebooks.
 The notebooks under tests/fixtures/report are small inputs written for these
 tests (``ok`` computes ``K * arange(n)``, ``fails`` raises in its third code
 cell); the expected values below are worked out by hand from their source.
+tests/fixtures/figures/plots.ipynb shows one figure, then two.
 """
 
 import contextlib
