@@ -684,7 +684,7 @@ def resolve_parameters(
 # --------------------------------------------------------------------------
 
 #: Set in the environment of every kernel the suite starts: ``smclab report``,
-#: ``smclab refresh`` and nbval (the root conftest.py). With ``MPLBACKEND=Agg``
+#: ``smclab refresh`` and nbval (the pytest plugin smclab/_nbval_setup.py). With ``MPLBACKEND=Agg``
 #: exported, as on many headless servers and CI systems, ``plt.show()`` in a
 #: kernel would display nothing and the figures would silently be lost; this is
 #: the backend ipykernel chooses when MPLBACKEND is unset.

@@ -15,7 +15,8 @@ import smclab
 # purpose), not notebooks whose committed outputs nbval should validate.
 collect_ignore = ["fixtures"]
 
-# nbval's set-up (kernel environment, sanitize file, font cache) is in the root conftest.py.
+# nbval's set-up (kernel environment, sanitize file, font cache) is the plugin
+# smclab/_nbval_setup.py, loaded by pyproject.toml's addopts.
 
 
 @pytest.fixture(scope="session")

@@ -68,16 +68,16 @@ def _python_files(*folders):
 @pytest.mark.parametrize(("where", "extras"), [
     ("the package outside report.py and cli.py", ()),
     ("smclab/report.py and smclab/cli.py", ("report",)),
-    ("tests/ and conftest.py", ("report", "test")),
+    ("tests/ and smclab/_nbval_setup.py", ("report", "test")),
     ("the notebooks", ("notebooks",)),
 ])
 def test_every_imported_package_is_declared(where, extras):
     if where.startswith("the package"):
-        sources = [p.read_text() for p in sorted((ROOT / "smclab").rglob("*.py")) if p.name not in ("report.py", "cli.py")]
+        sources = [p.read_text() for p in sorted((ROOT / "smclab").rglob("*.py")) if p.name not in ("report.py", "cli.py", "_nbval_setup.py")]
     elif where.startswith("smclab/"):
         sources = [(ROOT / "smclab" / name).read_text() for name in ("report.py", "cli.py")]
     elif where.startswith("tests"):
-        sources = [*_python_files("tests"), (ROOT / "conftest.py").read_text()]
+        sources = [*_python_files("tests"), (ROOT / "smclab" / "_nbval_setup.py").read_text()]
     else:
         sources = [c.source for p in sorted((ROOT / "notebooks").glob("*.ipynb"))
                    for c in nbformat.read(p, as_version=4).cells if c.cell_type == "code"]

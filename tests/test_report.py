@@ -374,7 +374,7 @@ def test_report_fails_a_notebook_that_loses_its_figures(tmp_path, monkeypatch):
 
 
 def test_nbval_shows_the_figures_with_mplbackend_agg():
-    """The root conftest.py gives nbval's kernels the inline backend."""
+    """smclab._nbval_setup gives nbval's kernels the inline backend."""
     assert sum(_figures(NOTEBOOKS / "00_template.ipynb")) >= 1, "the template shows a figure"
     result = subprocess.run(
         [sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-q", "notebooks/00_template.ipynb"],
@@ -515,12 +515,12 @@ def test_stale_committed_output_makes_nbval_fail(tmp_path):
     template = NOTEBOOKS / "00_template.ipynb"
     shutil.copy(template, tmp_path / "fresh.ipynb")
     stale_cell, stale_line = _stale_copy(template, tmp_path / "stale.ipynb")
-    (tmp_path / "pytest.ini").write_text("[pytest]\n")  # keep the repository's conftest and options out
+    (tmp_path / "pytest.ini").write_text("[pytest]\n")  # keep the repository's ini file out (its options are passed below)
     result = subprocess.run(
         [sys.executable, "-m", "pytest", "-c", str(tmp_path / "pytest.ini"), "-p", "no:cacheprovider",
          *_project_options(), "-rA", "fresh.ipynb", "stale.ipynb"],
         cwd=tmp_path, capture_output=True, text=True, timeout=300,
-        env={**os.environ, **rp.KERNEL_ENV},  # the root conftest.py is kept out too
+        env={**os.environ, **rp.KERNEL_ENV},  # as smclab._nbval_setup would set
     )
     summary = [line for line in result.stdout.splitlines() if line.startswith(("PASSED", "FAILED", "ERROR"))]
     assert result.returncode == 1, result.stdout[-3000:]

@@ -1,8 +1,11 @@
-"""Repository-wide pytest set-up, for nbval over notebooks/ above all.
+"""pytest plugin for nbval over notebooks/: kernel environment, sanitize file, font cache.
 
-It sits at the root, not in tests/, so that ``python -m pytest notebooks/NAME.ipynb``
-(from any folder) loads it as well as ``python -m pytest`` does; tests/conftest.py
-holds what the unit tests share.
+pyproject.toml loads it with ``-p smclab._nbval_setup`` in ``addopts``, so that
+``python -m pytest`` and ``python -m pytest notebooks/NAME.ipynb`` (from any
+folder) both get it; a conftest.py in tests/ would not reach the notebooks, and
+one at the top of the repository would add a file beside the suite's folders.
+tests/conftest.py holds what the unit tests share. Only the test extra needs it
+(it imports pytest); nothing else in smclab imports it.
 
 * Kernels show their figures inline, whatever MPLBACKEND the caller exported
   (with ``MPLBACKEND=Agg`` a kernel's ``plt.show()`` displays nothing, and every
