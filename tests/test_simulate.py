@@ -261,7 +261,7 @@ def test_the_same_laws_balance_the_inertia_wheel_pendulum(law):
     assert abs(res.x[0, -1]) < 1e-3 and abs(res.x[1, -1]) < 1e-2
 
 
-def test_ismc_started_from_z0_zero_as_printed_in_335_has_a_reaching_phase():
+def test_ismc_started_from_z0_zero_off_the_manifold_has_a_reaching_phase():
     """(3.35) starts the integral term at z(0) = 0: then sigma(0) = sigma0(e(0))."""
     c = C_ISMC
     law = smclab.ISMC.from_poles(c=c, poles=[-1, -2, -3, -4], K=5, reference=R_D)
