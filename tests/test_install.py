@@ -66,16 +66,17 @@ def _python_files(*folders):
 
 
 @pytest.mark.parametrize(("where", "extras"), [
-    ("the package outside report.py and cli.py", ()),
-    ("smclab/report.py and smclab/cli.py", ("report",)),
+    ("the package outside report/ and cli.py", ()),
+    ("smclab/report/ and smclab/cli.py", ("report",)),
     ("tests/ and smclab/_nbval_setup.py", ("report", "test")),
     ("the notebooks", ("notebooks",)),
 ])
 def test_every_imported_package_is_declared(where, extras):
     if where.startswith("the package"):
-        sources = [p.read_text() for p in sorted((ROOT / "smclab").rglob("*.py")) if p.name not in ("report.py", "cli.py", "_nbval_setup.py")]
+        report = {*(ROOT / "smclab" / "report").rglob("*.py"), ROOT / "smclab" / "cli.py"}
+        sources = [p.read_text() for p in sorted((ROOT / "smclab").rglob("*.py")) if p not in report and p.name != "_nbval_setup.py"]
     elif where.startswith("smclab/"):
-        sources = [(ROOT / "smclab" / name).read_text() for name in ("report.py", "cli.py")]
+        sources = [*_python_files("smclab/report"), (ROOT / "smclab" / "cli.py").read_text()]
     elif where.startswith("tests"):
         sources = [*_python_files("tests"), (ROOT / "smclab" / "_nbval_setup.py").read_text()]
     else:

@@ -28,6 +28,7 @@ import pytest
 
 from smclab import cli
 from smclab import report as rp
+from smclab.report import kernels
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
@@ -320,7 +321,7 @@ def test_failure_before_any_output_keeps_the_previous_report(tmp_path, monkeypat
 
 
 def test_kernels_run_on_this_python():
-    manager = rp._kernel_manager_class()(kernel_name="python3")
+    manager = kernels.kernel_manager_class()(kernel_name="python3")
     assert manager.kernel_spec.argv[:3] == [sys.executable, "-m", "ipykernel_launcher"]
 
 
@@ -362,7 +363,7 @@ def test_refresh_shows_the_figures_with_mplbackend_agg(tmp_path, monkeypatch):
 def test_report_fails_a_notebook_that_loses_its_figures(tmp_path, monkeypatch):
     """Kernels on Agg (what MPLBACKEND=Agg did before KERNEL_ENV): every cell runs,
     no figure is shown, and the run must not call that ok."""
-    monkeypatch.setattr(rp, "KERNEL_ENV", {"MPLBACKEND": "Agg"})
+    monkeypatch.setitem(rp.KERNEL_ENV, "MPLBACKEND", "Agg")
     code, out, _ = run_cli("report", "--notebooks", PLOTS.parent, "--out", tmp_path, "--no-progress")
     assert code == cli.EXIT_FAILED
     # In [1] parameters, In [2] papermill's injected cell, In [3] and In [4] the plots

@@ -1,0 +1,82 @@
+"""Run the chapter notebooks with papermill and publish them as a book of HTML reports.
+
+This package is what ``python -m smclab report`` and ``python -m smclab
+refresh`` call (see :mod:`smclab.cli`), and it holds :func:`write_results`,
+the one function the notebooks themselves import.
+
+A report run does, for every selected notebook in ``notebooks/``:
+
+1. check the requested parameters against the notebook's tagged
+   ``parameters`` cell (:func:`resolve_parameters`) -- before anything runs;
+2. execute it with papermill, in the notebook's own folder, writing the
+   executed notebook to a temporary file (:func:`run_notebook`), in a kernel
+   whose figures are inline whatever ``MPLBACKEND`` says (:data:`KERNEL_ENV`),
+   and fail it if it shows fewer figures than the committed notebook;
+3. render that notebook to HTML with nbconvert, MathJax served from the
+   report folder so equations render offline, and shrink its first figure
+   to a thumbnail;
+4. move the executed ``.ipynb``, the ``.html`` and the thumbnail over the
+   previous report only once all are complete, and rewrite the contents page
+   ``index.html`` and every page's links to its previous and next notebook.
+
+A notebook that raises is still written and rendered (papermill marks the
+failing cell) and the run carries on with the next notebook.
+
+Its rooms, one job each:
+
+====================  =========================================================
+:mod:`.results`       :func:`write_results` (standard library only)
+:mod:`.notebooks`     finding notebooks, their title, aim, kind, reading order
+:mod:`.parameters`    reading, typing and checking notebook parameters
+:mod:`.kernels`       the suite's kernels (:data:`KERNEL_ENV`)
+:mod:`.execute`       running notebooks with papermill and publishing them
+:mod:`.figures`       the figure-count check and the thumbnails
+:mod:`.pages`         HTML pages, MathJax, previous/next links
+:mod:`.index`         the contents page and ``index.json``
+:mod:`.refresh`       re-executing notebooks in place (``smclab refresh``)
+:mod:`.files`         atomic writes; :mod:`.errors` the request's errors
+====================  =========================================================
+
+Only the standard library is imported when this package loads, so that
+``from smclab.report import write_results`` stays cheap inside notebooks;
+papermill, nbconvert, jinja2 and jupyter_client are imported where they are used.
+"""
+
+# The constants are public too (smclab.report.KERNEL_ENV, ...), as before the package was split.
+from .errors import ParameterError, ReportError
+from .execute import run_notebook, run_report
+from .index import INDEX_HTML, INDEX_JSON, NotebookResult
+from .kernels import KERNEL_ENV
+from .notebooks import TEMPLATE_PREFIX, find_notebooks, select_notebooks
+from .pages import MATHJAX_DIR, MATHJAX_URL
+from .parameters import (
+    RESULTS_PARAMETER,
+    check_value,
+    format_parameter_table,
+    lint_parameters,
+    load_parameter_file,
+    notebook_parameters,
+    parse_cli_value,
+    resolve_parameters,
+)
+from .refresh import refresh_notebook
+from .results import write_results
+
+__all__ = [
+    "ParameterError",
+    "ReportError",
+    "NotebookResult",
+    "find_notebooks",
+    "select_notebooks",
+    "notebook_parameters",
+    "lint_parameters",
+    "format_parameter_table",
+    "parse_cli_value",
+    "load_parameter_file",
+    "check_value",
+    "resolve_parameters",
+    "run_notebook",
+    "run_report",
+    "refresh_notebook",
+    "write_results",
+]

@@ -1,0 +1,66 @@
+"""The kernels the suite starts: always this environment's Python, always inline figures.
+
+``smclab report`` (through papermill), ``smclab refresh`` (through nbclient)
+and nbval (through the pytest plugin :mod:`smclab._nbval_setup`) all give
+their kernels :data:`KERNEL_ENV`.
+"""
+
+from __future__ import annotations
+
+import functools
+
+#: Set in the environment of every kernel the suite starts: ``smclab report``,
+#: ``smclab refresh`` and nbval (the pytest plugin smclab/_nbval_setup.py). With ``MPLBACKEND=Agg``
+#: exported, as on many headless servers and CI systems, ``plt.show()`` in a
+#: kernel would display nothing and the figures would silently be lost; this is
+#: the backend ipykernel chooses when MPLBACKEND is unset.
+KERNEL_ENV = {"MPLBACKEND": "module://matplotlib_inline.backend_inline"}
+
+
+@functools.cache
+def kernel_manager_class():
+    """A jupyter_client kernel manager for the suite's kernels.
+
+    It starts ``python3`` with ``sys.executable``: a ``python3`` kernelspec
+    found first on the Jupyter path (say in ``~/.local/share/jupyter``) may
+    point at another interpreter, where smclab or the pinned versions are
+    missing; nbval's ``--nbval-current-env`` does the same for the tests. And
+    every kernel it starts has :data:`KERNEL_ENV` in its environment.
+    """
+    import zmq
+    from ipykernel.kernelspec import RESOURCES, get_kernel_dict
+    from jupyter_client.kernelspec import NATIVE_KERNEL_NAME, KernelSpecManager
+    from jupyter_client.manager import AsyncKernelManager
+    from traitlets import default
+
+    class CurrentEnvKernelSpecManager(KernelSpecManager):
+        def get_kernel_spec(self, kernel_name):
+            if kernel_name == NATIVE_KERNEL_NAME:
+                spec = self.kernel_spec_class(resource_dir=RESOURCES, **get_kernel_dict())
+            else:
+                spec = super().get_kernel_spec(kernel_name)
+            # jupyter_client lays a kernelspec's env over os.environ when it launches
+            spec.env = {**spec.env, **KERNEL_ENV}
+            return spec
+
+    class CurrentEnvKernelManager(AsyncKernelManager):
+        @default("kernel_spec_manager")
+        def _kernel_spec_manager_default(self):
+            return CurrentEnvKernelSpecManager(data_dir=self.data_dir)
+
+        # Encrypt the local kernel's sockets when pyzmq can; without keys
+        # ipykernel 7.4 prints a plain-TCP warning for every notebook.
+        @default("transport_encryption")
+        def _transport_encryption_default(self):
+            return "auto" if zmq.has("curve") else "disabled"
+
+    return CurrentEnvKernelManager
+
+
+def warm_matplotlib() -> None:
+    """Build matplotlib's font cache here, not inside a notebook.
+
+    On a fresh machine the first import prints "Matplotlib is building the
+    font cache" to stderr, which would land in the first notebook's outputs.
+    """
+    import matplotlib.font_manager  # noqa: F401
