@@ -227,6 +227,14 @@ def test_index_marks_status_and_parameters_used(fixture_run):
     assert "deliberate failure in a fixture" in page and "K = 8.0" in page
 
 
+def test_index_states_each_aim(fixture_run):
+    """ok.ipynb labels its aim; fails.ipynb has none, so its first paragraph stands in."""
+    rows = {r["name"]: r for r in json.loads((fixture_run.out / "index.json").read_text())["notebooks"]}
+    assert rows["ok"]["aim"] == "Compute `K * arange(n)` and print its total."
+    assert rows["fails"]["aim"] == "Used by tests/test_report.py only."
+    assert "Compute <code>K * arange(n)</code> and print its total." in (fixture_run.out / "index.html").read_text()
+
+
 def test_json_results_written_when_results_path_is_set(fixture_run):
     results = json.loads((fixture_run.out / "ok.json").read_text())
     assert results == {"K": 8.0, "n": 4, "samples": [0.0, 8.0, 16.0, 24.0], "total": 48.0}
@@ -271,7 +279,7 @@ def test_no_temporary_files_are_left(fixture_run):
 def test_interrupted_run_keeps_the_previous_report(tmp_path, monkeypatch):
     import papermill
 
-    for name in ("ok.ipynb", "ok.html", "ok.json"):
+    for name in ("ok.ipynb", "ok.html", "ok.json", "ok.thumb.png"):
         (tmp_path / name).write_text("previous report")
 
     def interrupted(input_path, output_path, parameters, **kwargs):
@@ -286,6 +294,7 @@ def test_interrupted_run_keeps_the_previous_report(tmp_path, monkeypatch):
         "ok.ipynb": "previous report",
         "ok.html": "previous report",
         "ok.json": "previous report",
+        "ok.thumb.png": "previous report",
     }
 
 
@@ -306,7 +315,7 @@ def test_interrupted_first_run_leaves_nothing(tmp_path, monkeypatch):
 def test_failure_before_any_output_keeps_the_previous_report(tmp_path, monkeypatch):
     import papermill
 
-    for name in ("ok.ipynb", "ok.html", "ok.json"):
+    for name in ("ok.ipynb", "ok.html", "ok.json", "ok.thumb.png"):
         (tmp_path / name).write_text("previous report")
 
     def no_kernel(input_path, output_path, parameters, **kwargs):
@@ -316,7 +325,7 @@ def test_failure_before_any_output_keeps_the_previous_report(tmp_path, monkeypat
     result = rp.run_notebook(OK, tmp_path, {}, exporter=object(), progress=False)
     assert (result.status, result.error, result.html) == ("failed", "RuntimeError: no kernel named python3", None)
     assert {p.name: p.read_text() for p in tmp_path.iterdir()} == dict.fromkeys(
-        ["ok.ipynb", "ok.html", "ok.json"], "previous report"
+        ["ok.ipynb", "ok.html", "ok.json", "ok.thumb.png"], "previous report"
     )
 
 

@@ -137,7 +137,7 @@ def notebook_title(nb) -> str:
     return ""
 
 
-_AIM = re.compile(r"\*\*Aim\.?\*\*:?")
+_AIM = re.compile(r"\*\*Aim[.:]?\*\*[.:]?")
 # Math and inline code may hold '.', '!' or '?' that end nothing.
 _OPAQUE = re.compile(r"\$\$.+?\$\$|\$[^$]+\$|`[^`]+`", re.S)
 _END = re.compile(r"[.!?](?=\s|$)")
@@ -149,7 +149,8 @@ def notebook_aim(nb) -> str:
     """The aim of notebook `nb` in one sentence, as Markdown (``""`` if it states none).
 
     The rule, applied to the notebook's first Markdown cell: take the paragraph
-    that starts with ``**Aim.**`` (the notebook pattern), without that label;
+    that starts with ``**Aim.**`` (the notebook pattern; ``**Aim:**`` and
+    ``**Aim**:`` do too), without that label;
     failing that, the first paragraph that is not a heading. The aim is that
     paragraph's first sentence: up to the first ``.``, ``!`` or ``?`` that ends
     the paragraph or is followed by a space and a character that is not a
