@@ -278,12 +278,14 @@ def test_a_page_whose_notebook_is_gone_leaves_the_book(tmp_path):
 
 
 def test_an_index_written_before_aims_and_thumbnails_still_reads(tmp_path):
-    old = {k: v for k, v in vars(_result("03_first")).items() if k not in ("aim", "thumbnail")}
+    old = {k: v for k, v in vars(_result("90_appendix")).items() if k not in ("aim", "thumbnail")}
+    old["kind"] = "chapter"  # what smclab said of 90_errata before appendices
     (tmp_path / rp.INDEX_JSON).write_text(json.dumps({"notebooks": [old]}))
-    _fake_page(tmp_path, "03_first")
-    index.write_index(tmp_path, [], [tmp_path / "03_first.ipynb"])
+    _fake_page(tmp_path, "90_appendix")
+    index.write_index(tmp_path, [], [tmp_path / "90_appendix.ipynb"])
     (row,) = json.loads((tmp_path / rp.INDEX_JSON).read_text())["notebooks"]
-    assert (row["aim"], row["thumbnail"]) == ("", None)
+    assert (row["aim"], row["thumbnail"], row["kind"]) == ("", None, "appendix")
+    assert "<h2>Appendices</h2>" in (tmp_path / rp.INDEX_HTML).read_text()
 
 
 # --------------------------------------------------------------------------

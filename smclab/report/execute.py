@@ -21,6 +21,7 @@ from .notebooks import find_notebooks, notebook_aim, notebook_kind, notebook_tit
 from .pages import ensure_mathjax, html_exporter, render_page
 from .parameters import RESULTS_PARAMETER, notebook_parameters, parameter_rows
 
+
 def run_notebook(
     path: Path,
     out_dir: Path,

@@ -17,13 +17,15 @@ from pathlib import Path
 from typing import Any
 
 from .files import write_text
-from .notebooks import reading_order
+from .notebooks import notebook_kind, reading_order
 from .pages import MATHJAX_URL, environment, update_navigation
 
 INDEX_JSON = "index.json"
 INDEX_HTML = "index.html"
 #: Headings of the contents page, by kind of notebook, in reading order.
 SECTIONS = (("chapter", "Chapters"), ("appendix", "Appendices"), ("template", "For authors: the notebook template"))
+
+
 @dataclasses.dataclass
 class NotebookResult:
     """What happened to one notebook in a report run (one entry of the contents page).
@@ -95,10 +97,11 @@ def merge_index(out_dir: Path, results: Sequence[NotebookResult], notebooks: Seq
     existing = {p.stem for p in notebooks}
     kept = [r for n, r in rows.items() if n in existing and (r["html"] is None or (out_dir / r["html"]).is_file())]
     for row in kept:
+        row["kind"] = notebook_kind(row["name"])  # an entry of an older smclab may say "chapter" for 90_errata
         if row["thumbnail"] and not (out_dir / row["thumbnail"]).is_file():
             row["thumbnail"] = None
-    order = reading_order(r["name"] for r in kept)
-    return sorted(kept, key=lambda r: order.index(r["name"]))
+    by_name = {r["name"]: r for r in kept}
+    return [by_name[n] for n in reading_order(by_name)]
 
 
 def write_index(out_dir: Path, results: Sequence[NotebookResult], notebooks: Sequence[Path]) -> Path:

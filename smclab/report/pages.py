@@ -71,9 +71,10 @@ def html_exporter():
     return exporter
 
 
-def navigation(previous: Mapping | None = None, next: Mapping | None = None) -> str:
-    """The navigation block of a page: links to `previous` and `next` (each with ``html`` and ``title``) and the contents."""
-    return environment().get_template("nav.html.j2").render(previous=previous, next=next)
+def navigation(previous: Mapping | None = None, following: Mapping | None = None) -> str:
+    """A page's navigation block: links to the `previous` and `following` entries (each with
+    ``html`` and ``title``), when given, and to the contents."""
+    return environment().get_template("nav.html.j2").render(previous=previous, next=following)
 
 
 def render_page(exporter, nb_path: Path, name: str, title: str) -> tuple[str, str | None]:
