@@ -104,10 +104,10 @@ def render_page(exporter, nb_path: Path, name: str, title: str) -> tuple[str, st
 
 
 def _offline(nb):
-    """Notebook `nb` with remote stylesheets dropped from its HTML outputs (in place).
+    """Notebook `nb` with every ``<link>`` to the network dropped from its HTML outputs (in place).
 
-    The page must work without a network; report.css stands in for what the
-    animation controls of matplotlib took from the one they link.
+    The page must work without a network; report.css stands in for the icons
+    that matplotlib's animation controls take from the Font Awesome they link.
     """
     for cell in nb.cells:
         for output in cell.get("outputs", []):
