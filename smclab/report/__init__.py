@@ -1,7 +1,7 @@
 """Run the chapter notebooks with papermill and publish them as a book of HTML reports.
 
-This package is what ``python -m smclab report`` and ``python -m smclab
-refresh`` call (see :mod:`smclab.cli`), and it holds :func:`write_results`,
+This package is what ``python -m smclab report``, ``refresh`` and
+``compare`` call (see :mod:`smclab.cli`), and it holds :func:`write_results`,
 the one function the notebooks themselves import.
 
 A report run does, for every selected notebook in ``notebooks/``:
@@ -34,6 +34,7 @@ Its rooms, one job each:
 :mod:`.pages`         HTML pages, MathJax, previous/next links
 :mod:`.index`         the contents page and ``index.json``
 :mod:`.refresh`       re-executing notebooks in place (``smclab refresh``)
+:mod:`.compare`       what changed between two report runs (``smclab compare``)
 :mod:`.files`         atomic writes; :mod:`.errors` the request's errors
 ====================  =========================================================
 
@@ -43,6 +44,7 @@ papermill, nbconvert, jinja2 and jupyter_client are imported where they are used
 """
 
 # The constants are public too (smclab.report.KERNEL_ENV, ...), as before the package was split.
+from .compare import Comparison, compare_runs, format_comparison, write_comparison
 from .errors import ParameterError, ReportError
 from .execute import run_notebook, run_report
 from .index import INDEX_HTML, INDEX_JSON, NotebookResult
@@ -79,4 +81,8 @@ __all__ = [
     "run_report",
     "refresh_notebook",
     "write_results",
+    "Comparison",
+    "compare_runs",
+    "format_comparison",
+    "write_comparison",
 ]
