@@ -1,17 +1,19 @@
-"""Command line: ``smclab report`` and ``smclab refresh`` (also ``python -m smclab``).
+"""Command line: ``smclab report``, ``smclab refresh`` and ``smclab compare`` (also ``python -m smclab``).
 
 ``report`` executes the notebooks into a report folder (see
 :mod:`smclab.report`); ``refresh`` re-executes them in place so that the
-outputs committed with them are the ones nbval will compute.
+outputs committed with them are the ones nbval will compute; ``compare``
+shows what changed between two report folders (:mod:`smclab.report.compare`).
 
 Exit status: 0 all went well, 1 a notebook failed, 2 the request was
-wrong (unknown notebook or parameter, bad value, bad file, the report extra
-not installed), 130 interrupted.
+wrong (unknown notebook or parameter, bad value, bad file, a folder that is
+not a report run, the report extra not installed), 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -85,7 +87,37 @@ def _parser() -> argparse.ArgumentParser:
     ref.add_argument("--notebooks", type=Path, default=None, metavar="DIR", help="notebook folder (default: notebooks)")
     ref.add_argument("--timeout", type=float, default=None, metavar="S", help="per-cell time limit in seconds")
     ref.set_defaults(handler=_refresh)
+
+    cmp = sub.add_parser(
+        "compare",
+        help="what changed between two report runs",
+        description="Compare two report folders written by `smclab report`, notebook by notebook: the parameters "
+        "that differ, the JSON results that changed (with their relative change) and the figures side by side. "
+        "Prints a summary and writes OUT/compare.html.",
+    )
+    cmp.add_argument("run_a", type=Path, metavar="RUN_A", help="the first report folder (A)")
+    cmp.add_argument("run_b", type=Path, metavar="RUN_B", help="the second report folder (B)")
+    cmp.add_argument(
+        "--out", type=Path, default=None, metavar="DIR",
+        help="where to write compare.html (default: RUN_B/compare-<folder name of RUN_A>)",
+    )
+    cmp.add_argument(
+        "--rtol", type=_tolerance, default=0.0, metavar="R",
+        help="numbers a and b count as unchanged when |b - a| <= R max(|a|, |b|) (default 0: only equal numbers)",
+    )
+    cmp.set_defaults(handler=_compare)
     return parser
+
+
+def _tolerance(text: str) -> float:
+    """``--rtol``'s value: a finite number >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return value
 
 
 def _list_params(notebooks: list[Path]) -> int:
@@ -152,6 +184,15 @@ def _refresh(args) -> int:
     if failed:
         print(f"smclab refresh: {len(failed)} failed: {', '.join(failed)}", file=sys.stderr)
     return EXIT_FAILED if failed else 0
+
+
+def _compare(args) -> int:
+    comparison = rp.compare_runs(args.run_a, args.run_b, rtol=args.rtol)
+    out = args.out if args.out is not None else comparison.b.folder / f"compare-{comparison.a.folder.name}"
+    page = rp.write_comparison(comparison, out)
+    print(rp.format_comparison(comparison))
+    print(f"page: {page}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
