@@ -524,7 +524,7 @@ def _read_notebook(run: Run, entry: Mapping, notes: list[str]):
 
 def format_value(value: Any, digits: int = 6) -> str:
     """A result's value as shown: JSON's spelling, a float to `digits` significant digits
-    (its full ``repr`` when that is barely longer), ``absent`` for :data:`ABSENT`.
+    (always with a point or exponent, so that it reads as a float), ``absent`` for :data:`ABSENT`.
 
     Examples
     --------
@@ -536,24 +536,31 @@ def format_value(value: Any, digits: int = 6) -> str:
     if isinstance(value, complex):
         return f"{value.real:.{digits}g}{value.imag:+.{digits}g}j"
     if isinstance(value, float):
-        text = repr(value)
-        return text if len(text) <= digits + 3 else f"{value:.{digits}g}"
+        text = f"{value:.{digits}g}"
+        return text if any(mark in text for mark in ".en") else f"{text}.0"
     return json.dumps(value, ensure_ascii=False)
 
 
+def _rounded(value: Any, digits: int) -> Any:
+    """`value` rounded to `digits` significant digits, if it is a number."""
+    if isinstance(value, complex):
+        return complex(_rounded(value.real, digits), _rounded(value.imag, digits))
+    return float(f"{value:.{digits}g}") if _number(value) else value
+
+
 def shown_pair(a: Any, b: Any) -> tuple[str, str]:
-    """`a` and `b` as :func:`format_value` shows them, with more digits if 6 do not tell them apart.
+    """`a` and `b` as :func:`format_value` shows them, with as many digits (6, 10 or 17) as it
+    takes for the numbers shown to differ when `a` and `b` do (17 digits tell any two floats apart).
 
     Examples
     --------
-    >>> shown_pair(0.1234567, 0.1234568)
-    ('0.1234567', '0.1234568')
+    >>> shown_pair(0.1234567, 0.1234568), shown_pair(2, 2.0000001)
+    (('0.1234567', '0.1234568'), ('2', '2.0000001'))
     """
     for digits in (6, 10, 17):
-        pair = format_value(a, digits), format_value(b, digits)
-        if pair[0] != pair[1]:
+        if not _same(_rounded(a, digits), _rounded(b, digits)):
             break
-    return pair
+    return format_value(a, digits), format_value(b, digits)
 
 
 def format_relative(change: ResultChange) -> str:
