@@ -132,7 +132,11 @@ def test_terminal_summary_lists_both_values_and_the_change():
     text = rp.format_comparison(rp.compare_runs(RUN_A, RUN_B))
     lines = text.splitlines()
     demo = lines[lines.index("03_demo") + 1 : lines.index("04_gone: only in run A")]
-    assert demo[:3] == ["  parameter  A             B", "  K          2.0           8.0", "  extra      not declared  1.0"]
+    assert demo[:3] == [
+        "  parameter  A             B",
+        "  K          2.0           8.0",
+        "  extra      not declared  1.0",
+    ]
     rows = {line.split()[0]: line.split()[1:] for line in demo[4:-1]}
     assert rows["K"] == ["2.0", "8.0", "+300", "%"]
     assert rows["tracking.settling_time"] == ["1.5", "1.2", "-20", "%"]
@@ -247,7 +251,8 @@ def test_page_shows_the_figures_side_by_side_with_empty_slots(page):
     _, html = page
     red, green, blue = _pngs(RUN_A / "03_demo.ipynb")
     dark_red, dark_green, purple = _pngs(RUN_B / "03_demo.ipynb")
-    assert html.sections["03_demo"]["imgs"] == [f"data:image/png;base64,{p}" for p in (red, dark_red, green, dark_green, blue, purple)]
+    shown = (red, dark_red, green, dark_green, blue, purple)  # pair by pair, A then B
+    assert html.sections["03_demo"]["imgs"] == [f"data:image/png;base64,{png}" for png in shown]
     text = " ".join(html.sections["03_demo"]["text"].split())
     assert "In [3] in A, In [–] in B, figure 1 of the cell A B no figure here in run B" in text
     assert "no figure here in run A" in text
@@ -258,13 +263,16 @@ def test_page_names_notebooks_in_one_run_or_failed(page):
     assert "Only in run A" in html.sections["04_gone"]["text"]
     assert "Only in run B" in html.sections["05_new"]["text"]
     assert "Failed in B: ValueError: K too large (cell [3])" in html.sections["06_breaks"]["text"]
-    assert html.sections["06_breaks"]["tables"] == [[["parameter", "A", "B", "meaning"], ["K", "2.0", "9.0", "switching gain"]]]
+    assert html.sections["06_breaks"]["tables"] == [
+        [["parameter", "A", "B", "meaning"], ["K", "2.0", "9.0", "switching gain"]]
+    ]
 
 
 def test_page_is_offline_and_its_links_resolve(page):
     out, html = page
     assert "<script>" not in html.links and "<link>" not in html.links
-    assert all(src.startswith("data:image/png;base64,") for section in html.sections.values() for src in section["imgs"])
+    images = [src for section in html.sections.values() for src in section["imgs"]]
+    assert images and all(src.startswith("data:image/png;base64,") for src in images)
     for href in html.links:
         if href.startswith("#"):
             assert href[1:] in html.sections
@@ -301,6 +309,8 @@ def test_a_folder_without_index_json_is_not_a_report_run(tmp_path):
         ("{not json", "its index.json is not valid JSON"),
         ('{"notebooks": "03_demo"}', "its index.json has no list of notebooks (key 'notebooks')"),
         ('{"notebooks": [{"name": "03_demo", "parameters": []}]}', "entry 0 of its index.json lacks status"),
+        ('{"notebooks": [{"name": "x", "status": "ok", "parameters": [{"name": "K"}]}]}',
+         "entry 0 of its index.json lacks parameters[0].value"),
     ],
 )
 def test_a_broken_index_json_is_not_a_report_run(tmp_path, index, problem):
@@ -318,7 +328,8 @@ def test_runs_of_different_versions_with_different_layouts_are_refused(tmp_path)
             entry["seed"] = 1
 
     edit_index(b, newer)
-    _refused(a, b, f"{a} (A, smclab 0.1.0) and {b} (B, smclab 0.2.0)", "index.json layouts differ: only B has notebooks[].seed")
+    versions = f"{a} (A, smclab 0.1.0) and {b} (B, smclab 0.2.0)"
+    _refused(a, b, versions, "index.json layouts differ: only B has notebooks[].seed")
 
 
 def test_runs_of_different_versions_with_one_layout_are_compared(tmp_path):
@@ -344,6 +355,7 @@ def test_a_missing_or_broken_results_file_is_a_note_not_a_crash(tmp_path, damage
     assert code == 0
     assert f"  note: {results} {note}" in out and "results not compared" in out
     assert "03_demo\n  parameter" in out and "tracking.settling_time" not in out
+    assert "  results not compared; 4 figure pairs on the page" in out  # not "no results changed"
 
 
 @pytest.mark.parametrize("value", ["-1", "nan", "x"])
@@ -372,7 +384,9 @@ def template_runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("template")
     notebooks = ROOT / "notebooks"
     for name, extra in (("default", []), ("K8", ["-p", "K", "8.0"])):
-        code, _, err = run_cli("report", "--notebooks", notebooks, "--only", "00", "--out", root / name, "--no-progress", *extra)
+        code, _, err = run_cli(
+            "report", "--notebooks", notebooks, "--only", "00", "--out", root / name, "--no-progress", *extra
+        )
         assert code == 0, err
     code, out, err = run_cli("compare", root / "default", root / "K8", "--out", root / "page")
     assert code == 0, err
@@ -382,7 +396,8 @@ def template_runs(tmp_path_factory):
 def test_template_runs_differ_in_k_and_the_results_it_moved(template_runs):
     root, out, html = template_runs
     a, b = (json.loads((root / run / "00_template.json").read_text()) for run in ("default", "K8"))
-    default_k = next(p["default"] for p in json.loads((root / "default" / "index.json").read_text())["notebooks"][0]["parameters"] if p["name"] == "K")
+    (entry,) = json.loads((root / "default" / rp.INDEX_JSON).read_text())["notebooks"]
+    default_k = next(p["default"] for p in entry["parameters"] if p["name"] == "K")
     moved = [key for key in a if a[key] != b[key]]  # the JSON is flat: its keys are the paths
     assert "K" in moved and len(moved) < len(a)
     # terminal: K with both values, then exactly the results that moved
@@ -393,7 +408,8 @@ def test_template_runs_differ_in_k_and_the_results_it_moved(template_runs):
     assert lines[start + 3].split() == ["result", "A", "B", "change"]
     listed = [line.split()[0] for line in lines[start + 4 : start + 4 + len(moved)]]
     assert listed == moved
-    assert lines[start + 4 + len(moved)] == f"  {len(moved)} results changed, {len(a) - len(moved)} unchanged; 1 figure pair on the page"
+    counts = f"  {len(moved)} results changed, {len(a) - len(moved)} unchanged; 1 figure pair on the page"
+    assert lines[start + 4 + len(moved)] == counts
     # page: the same, and the template's one figure from both runs
     parameters, results = html.sections["00_template"]["tables"]
     assert [row[:3] for row in parameters[1:]] == [["K", default_k, "8.0"]]

@@ -118,6 +118,18 @@ class FigurePair:
     count_a: int | None
     count_b: int | None
 
+    @property
+    def label(self) -> str:
+        """Where the figure is, as the notebooks' pages number cells: ``In [5], figure 1 of the cell``."""
+        if self.count_a == self.count_b:
+            where = f"In [{self.count_a if self.count_a is not None else ' '}]"
+        else:
+            where = " ".join(
+                f"In [{count if count is not None else '–'}] in {side}{',' if side == 'A' else ''}"
+                for side, count in (("A", self.count_a), ("B", self.count_b))
+            )
+        return f"{where}, figure {self.figure + 1} of the cell"
+
 
 @dataclasses.dataclass
 class NotebookComparison:
@@ -134,6 +146,8 @@ class NotebookComparison:
         and figures are then not compared.
     parameters : list of ParameterChange
         The parameters that differ, in B's order.
+    results_compared : bool
+        Whether both runs' results could be read and compared.
     results : list of ResultChange
         The results that changed, in the order of the JSON files.
     unchanged : int
@@ -150,6 +164,7 @@ class NotebookComparison:
     entry_b: dict | None
     failed: dict = dataclasses.field(default_factory=dict)
     parameters: list = dataclasses.field(default_factory=list)
+    results_compared: bool = False
     results: list = dataclasses.field(default_factory=list)
     unchanged: int = 0
     figures: list = dataclasses.field(default_factory=list)
@@ -202,11 +217,8 @@ def read_run(folder: str | os.PathLike) -> Run:
     if not isinstance(entries, list):
         raise ReportError(f"{folder} is not a report run: its {INDEX_JSON} has no list of notebooks (key 'notebooks')")
     for i, entry in enumerate(entries):
-        missing = [f for f in REQUIRED_FIELDS if not isinstance(entry, dict) or f not in entry]
-        if missing:
-            raise ReportError(
-                f"{folder} is not a report run: entry {i} of its {INDEX_JSON} lacks {', '.join(missing)}"
-            )
+        if missing := _missing_fields(entry):
+            raise ReportError(f"{folder} is not a report run: entry {i} of its {INDEX_JSON} lacks {', '.join(missing)}")
     return Run(
         folder=folder,
         version=index.get("smclab_version"),
@@ -216,13 +228,29 @@ def read_run(folder: str | os.PathLike) -> Run:
     )
 
 
+def _missing_fields(entry: Any) -> list[str]:
+    """What the ``index.json`` entry `entry` lacks of :data:`REQUIRED_FIELDS` and of each parameter's name and value."""
+    if not isinstance(entry, dict):
+        return list(REQUIRED_FIELDS)
+    missing = [f for f in REQUIRED_FIELDS if f not in entry]
+    rows = entry.get("parameters", [])
+    if not isinstance(rows, list):
+        return [*missing, "parameters (a list)"]
+    return missing + [
+        f"parameters[{j}].{key}" for j, row in enumerate(rows) for key in ("name", "value")
+        if not isinstance(row, dict) or key not in row
+    ]
+
+
 def _layout(index: Mapping) -> frozenset:
     """The field names `index` uses, at its three levels."""
     entries = [e for e in index["notebooks"] if isinstance(e, dict)]
     rows = [p for e in entries for p in e.get("parameters") or [] if isinstance(p, dict)]
-    return frozenset(
-        [*index, *(f"notebooks[].{k}" for e in entries for k in e), *(f"notebooks[].parameters[].{k}" for p in rows for k in p)]
-    )
+    return frozenset([
+        *index,
+        *(f"notebooks[].{key}" for e in entries for key in e),
+        *(f"notebooks[].parameters[].{key}" for p in rows for key in p),
+    ])
 
 
 def check_layouts(a: Run, b: Run) -> None:
@@ -462,7 +490,7 @@ def compare_runs(run_a: str | os.PathLike, run_b: str | os.PathLike, *, rtol: fl
 def compare_notebook(name: str, a: Run, b: Run, rtol: float = 0.0) -> NotebookComparison:
     """Compare notebook `name` between runs `a` and `b` (see :class:`NotebookComparison`)."""
     entry_a, entry_b = a.entries.get(name), b.entries.get(name)
-    title = (entry_b or entry_a)["title"] or name
+    title = (entry_b or entry_a).get("title") or name
     result = NotebookComparison(name, title, entry_a, entry_b)
     if entry_a is None or entry_b is None:
         return result
@@ -476,6 +504,7 @@ def compare_notebook(name: str, a: Run, b: Run, rtol: float = 0.0) -> NotebookCo
     results_a, results_b = _read_json(a, entry_a, result.notes), _read_json(b, entry_b, result.notes)
     if results_a is not None and results_b is not None:
         result.results, result.unchanged = diff_results(results_a, results_b, rtol)
+        result.results_compared = True
     result.figures = pair_figures(_read_notebook(a, entry_a, result.notes), _read_notebook(b, entry_b, result.notes))
     return result
 
@@ -622,7 +651,8 @@ def _notebook_summary(nb: NotebookComparison) -> list[str]:
             rows = [("result", "A", "B", "change")]
             rows += [(c.path, *shown_pair(c.a, c.b), format_relative(c)) for c in nb.results]
             lines += _columns(rows)
-        lines.append(f"  {count(len(nb.results), 'result')} changed, {nb.unchanged} unchanged; "
+        compared = f"{count(len(nb.results), 'result')} changed, {nb.unchanged} unchanged"
+        lines.append(f"  {compared if nb.results_compared else 'results not compared'}; "
                      f"{count(len(nb.figures), 'figure pair')} on the page")
     lines += [f"  note: {note}" for note in nb.notes]
     return lines
