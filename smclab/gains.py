@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from . import validation
 from .data import DataFileError, read_table
 from .laws import FOSMC, FTSMC, ISMC, SuperTwisting
 
@@ -109,8 +110,8 @@ def gain_sets(table=None, law=None, setting=None):
     """
     for name, value, allowed in (("table", table, TABLES), ("law", law, _LAWS),
                                  ("setting", setting, _SETTINGS)):
-        if value is not None and value not in allowed:
-            raise ValueError(f"gain_sets: {name} = {value!r} is not one of {list(allowed)}")
+        if value is not None:
+            validation.one_of("gain_sets", name, value, allowed)
     out = []
     for tab, fname in TABLES.items():
         if table is not None and tab != table:

@@ -15,6 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import sympy as sp
 
+from . import validation
 from .data import DataFileError, read_table
 
 __all__ = ["ParameterSet", "BallBeamParams", "PendulumParams", "InertiaWheelParams"]
@@ -35,11 +36,7 @@ class ParameterSet:
     def __post_init__(self):
         for f in self._physical_fields():
             value = getattr(self, f.name)
-            arr = np.asarray(value, dtype=float)
-            if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-                raise ValueError(
-                    f"{type(self).__name__}: parameter {f.name!r} = {value!r} must be "
-                    "a finite positive number")
+            validation.array(type(self).__name__, f"parameter {f.name!r}", value)
         for key, value in self._derived(self).items():
             object.__setattr__(self, key, value)
 
@@ -88,6 +85,15 @@ class ParameterSet:
                              f"physical parameters are {sorted(names)} (derived ones such "
                              "as T1 follow from them)")
         return dataclasses.replace(self, **changes)
+
+    def take(self, index):
+        """The parameters of runs ``index`` of a batch: every per-run array keeps those entries.
+
+        Derived parameters follow. A set without arrays is returned itself.
+        """
+        changes = {f.name: np.asarray(getattr(self, f.name))[index]
+                   for f in self._physical_fields() if np.ndim(getattr(self, f.name)) > 0}
+        return dataclasses.replace(self, **changes) if changes else self
 
     def as_dict(self, derived=True) -> dict:
         """Parameter values by name, the derived ones included by default."""

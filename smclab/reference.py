@@ -14,6 +14,8 @@ import math
 
 import numpy as np
 
+from . import validation
+
 __all__ = ["Reference", "Constant", "Piecewise", "Sinusoid", "FunctionReference",
            "as_reference"]
 
@@ -36,7 +38,7 @@ class Constant(Reference):
     """A set point ``r_d(t) = value``."""
 
     def __init__(self, value):
-        self.value = _finite(value, "value")
+        self.value = validation.scalar("Constant", "value", value, rule="finite")
 
     def derivatives(self, t, n):
         return [self.value] + [0.0] * n
@@ -89,10 +91,9 @@ class Sinusoid(Reference):
     """``r_d(t) = offset + amplitude sin(omega t + phase)`` with exact derivatives."""
 
     def __init__(self, amplitude, omega, offset=0.0, phase=0.0):
-        self.amplitude = _finite(amplitude, "amplitude")
-        self.omega = _finite(omega, "omega")
-        self.offset = _finite(offset, "offset")
-        self.phase = _finite(phase, "phase")
+        for name, value in (("amplitude", amplitude), ("omega", omega), ("offset", offset),
+                            ("phase", phase)):
+            setattr(self, name, validation.scalar("Sinusoid", name, value, rule="finite"))
 
     def derivatives(self, t, n):
         arg = self.omega * t + self.phase
@@ -133,12 +134,3 @@ def as_reference(ref) -> Reference:
         return Constant(ref)
     return FunctionReference(ref)
 
-
-def _finite(value, name):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} = {value!r} must be a number") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name} = {value!r} must be finite")
-    return value

@@ -41,7 +41,7 @@ def test_perturbed_copy_recomputes_derived_parameters():
     assert r.T1 > p.T1 and r.T2 > p.T2
     with pytest.raises(ValueError, match="unknown parameter.*T1"):
         p.replace(T1=3.0)
-    with pytest.raises(ValueError, match="'m' = -1.*finite positive"):
+    with pytest.raises(ValueError, match="parameter 'm' = -1 must be positive"):
         p.replace(m=-1)
 
 
