@@ -21,8 +21,6 @@ sympy and matplotlib.
 from __future__ import annotations
 
 import importlib
-import sys
-import types
 from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
@@ -33,47 +31,28 @@ _EXPORTS = {
     "Integrator": "models", "Model": "models",
     "BallBeamParams": "params", "PendulumParams": "params", "InertiaWheelParams": "params",
     "DataFileError": "data",
-    "NormalForm": "normal_form",
+    "NormalForm": "normal_form", "CanonicalForm": "normal_form",
     "Law": "laws", "FOSMC": "laws", "SuperTwisting": "laws", "SmoothSuperTwisting": "laws",
     "ISMC": "laws", "FTSMC": "laws", "PolePlacement": "laws", "place_gains": "laws",
     "chain_of_integrators": "laws", "CascadeISMC": "laws", "CascadeModel": "laws",
     "Constant": "reference", "Piecewise": "reference", "Sinusoid": "reference",
-    "simulate": "simulate", "SimulationResult": "simulate", "RunStatus": "simulate",
-    "SimulationError": "simulate",
+    "simulate": "simulation", "SimulationResult": "simulation", "RunStatus": "simulation",
+    "SimulationError": "simulation",
 }
-#: Submodules reachable as attributes of the package (``smclab.metrics``, ...); not
-#: ``simulate``, which names the function (the module is ``sys.modules["smclab.simulate"]``).
+#: Submodules reachable as attributes of the package (``smclab.metrics``, ...).
 _SUBMODULES = ("animation", "data", "gains", "laws", "metrics", "models", "normal_form", "params",
-               "phase", "plots", "reference", "report", "sensors")
+               "phase", "plots", "reference", "report", "sensors", "simulation", "validation")
 
 __all__ = [
     "BallBeam", "Pendulum", "InertiaWheelPendulum", "Integrator", "Model",
     "BallBeamParams", "PendulumParams", "InertiaWheelParams", "DataFileError",
-    "NormalForm",
+    "NormalForm", "CanonicalForm",
     "Law", "FOSMC", "SuperTwisting", "SmoothSuperTwisting", "ISMC", "FTSMC",
     "PolePlacement", "place_gains", "chain_of_integrators", "CascadeISMC", "CascadeModel",
     "metrics", "plots", "sensors",
     "Constant", "Piecewise", "Sinusoid",
     "simulate", "SimulationResult", "RunStatus", "SimulationError",
 ]
-
-
-class _Package(types.ModuleType):
-    """smclab's module type: ``smclab.simulate`` stays the function.
-
-    Whenever the import system loads a submodule it binds it to the package's
-    attribute of the same name, here after a lazy ``smclab.simulate`` lookup
-    or any ``from smclab.simulate import ...``; a public name defined by the
-    submodule of the same name is bound instead.
-    """
-
-    def __setattr__(self, name, value):
-        if isinstance(value, types.ModuleType) and value.__name__ == f"{__name__}.{name}" and name in _EXPORTS:
-            value = getattr(value, name)
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str):
@@ -97,7 +76,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and IDEs
     from .laws import (FOSMC, FTSMC, ISMC, CascadeISMC, CascadeModel, Law, PolePlacement,
                        SmoothSuperTwisting, SuperTwisting, chain_of_integrators, place_gains)
     from .models import BallBeam, InertiaWheelPendulum, Integrator, Model, Pendulum
-    from .normal_form import NormalForm
+    from .normal_form import CanonicalForm, NormalForm
     from .params import BallBeamParams, InertiaWheelParams, PendulumParams
     from .reference import Constant, Piecewise, Sinusoid
-    from .simulate import RunStatus, SimulationError, SimulationResult, simulate
+    from .simulation import RunStatus, SimulationError, SimulationResult, simulate

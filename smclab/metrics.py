@@ -3,11 +3,19 @@
 All functions take the time vector and signals whose last axis is time, so
 they work on one run (``(n_t,)``) or a batch (``(N, n_t)``) and return one
 value per run. A response that never settles gets ``inf``, not NaN.
+
+:func:`energy` and :func:`chattering_index` need every sample of the input.
+They also take a :class:`~smclab.simulation.SimulationResult` instead of
+``(t, u)``; for a result recorded with ``record_every > 1`` they then use the
+sums the simulator accumulated at every sample, and they refuse that result's
+decimated ``u`` passed as an array.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from .simulation.result import record_every_of
 
 __all__ = ["settling_time", "rise_time", "overshoot", "steady_state_error", "iae", "ise",
            "energy", "chattering_index", "chattering_amplitude", "sigma_accuracy",
@@ -106,30 +114,102 @@ def ise(t, e):
     return np.trapezoid(e * e, t, axis=-1)[()]
 
 
-def energy(t, u, t_end=None):
+def _every_sample(fn, t, u):
+    """``(t, u)`` from arrays or a result; refuse a decimated input given as an array."""
+    if u is None:
+        return t.t, t.u
+    m = record_every_of(u)
+    if m > 1:
+        raise ValueError(f"{fn}: u was recorded every {m} samples (record_every = {m}), and "
+                         f"{fn} needs every sample; pass the result itself, "
+                         f"metrics.{fn}(res, ...), which uses the sums accumulated at every "
+                         "sample, or simulate with record_every=1")
+    return t, u
+
+
+def energy(t, u=None, t_end=None):
     """Control energy criterion (5.51), ``J = int_0^t_end u^2 dt``.
 
     ``u`` is held between samples (zero-order hold), so the integral is the
     exact sum ``sum u_k^2 (t_(k+1) - t_k)``.
+
+    Parameters
+    ----------
+    t : array_like or SimulationResult
+        Sample times; or a result, whose ``t`` and ``u`` are used (then leave
+        `u` out).
+    u : array_like, optional
+        The held input.
+    t_end : float, optional
+        Integrate up to the last sample at or before ``t_end``.
+
+    Raises
+    ------
+    ValueError
+        For a signal with NaN (a stopped run); for the ``u`` of a result
+        recorded with ``record_every > 1`` given as an array; for such a
+        result, when ``t_end`` is not a recorded sample time.
     """
-    t, u = _prepare(t, u)
+    if u is None and t.record_every > 1:
+        return _summed(t, "u_energy", "energy", t_end, "t_end")
+    t, u = _prepare(*_every_sample("energy", t, u))
     if t_end is not None:
         keep = t <= t_end + 1e-12
         t, u = t[keep], u[..., keep]
     return np.sum(u[..., :-1] ** 2 * np.diff(t), -1)[()]
 
 
-def chattering_index(t, u, window=None):
+def chattering_index(t, u=None, window=None):
     """Total variation of ``u`` per second, ``sum |u_(k+1) - u_k| / T``.
 
     Over the last ``window`` seconds if given (the sliding phase), else the
     whole response. First-order SMC switching between ``+-K`` every sample
     scores about ``2 K / Ts``; a continuous control scores its mean slope.
+
+    Parameters
+    ----------
+    t : array_like or SimulationResult
+        Sample times; or a result (then leave `u` out), see :func:`energy`.
+    u : array_like, optional
+    window : float, optional
+
+    Raises
+    ------
+    ValueError
+        As :func:`energy`; for a decimated result, when the window does not
+        start at a recorded sample.
     """
-    t, u = _prepare(t, u)
+    if u is None and t.record_every > 1:
+        return _summed(t, "u_variation", "chattering_index", window, "window")
+    t, u = _prepare(*_every_sample("chattering_index", t, u))
     sel = _window(t, window)
     ts, us = t[sel], u[..., sel]
     return (np.sum(np.abs(np.diff(us, axis=-1)), -1) / (ts[-1] - ts[0]))[()]
+
+
+def _summed(result, field, fn, limit, name):
+    """Energy or chattering index of a decimated result, from the sums of every sample.
+
+    The samples the full-rate formula would use are found on the full-rate
+    grid ``t0 + k Ts``; the recorded sums give the exact value when its end
+    (energy) or start (chattering index) is a recorded sample.
+    """
+    m, t_rec = result.record_every, result.t
+    _, sums = _prepare(t_rec, getattr(result, field))
+    grid = t_rec[0] + result.Ts * np.arange((t_rec.size - 1) * m + 1)
+    if fn == "energy":
+        k = grid.size - 1 if limit is None else int(np.flatnonzero(grid <= limit + 1e-12)[-1])
+    else:
+        k = int(np.argmax(_window(grid, limit)))
+    if k % m:
+        raise ValueError(f"{fn}: {name} = {limit:g} s puts the limit of the sum at "
+                         f"t = {grid[k]:g} s, between the samples recorded every {m} "
+                         f"(record_every = {m}); choose a recorded time or simulate with "
+                         "record_every=1")
+    j = k // m
+    if fn == "energy":
+        return sums[..., j][()]
+    return ((sums[..., -1] - sums[..., j]) / (grid[-1] - grid[k]))[()]
 
 
 def chattering_amplitude(t, u, window=None, smooth=0.1):
@@ -214,8 +294,8 @@ def tracking_metrics(result, target=None, window=None):
         "overshoot_pct": float(overshoot(t, y, target)),
         "steady_state_error": float(steady_state_error(t, y, target, window)),
         "iae": float(iae(t, y - result.reference)),
-        "energy": float(energy(t, result.u)),
-        "chattering_index": float(chattering_index(t, result.u, window)),
+        "energy": float(energy(result)),
+        "chattering_index": float(chattering_index(result, window=window)),
         "sigma_accuracy": float(sigma_accuracy(t, result.sigma, window)),
     }
 

@@ -8,17 +8,74 @@ For ``x' = f(x) + g(x) u`` and output ``y = h(x)`` of relative degree ``r``,
 The derivation is symbolic (sympy), with the model's parameters as symbols so
 that the expressions can be read and compared with the thesis; the numeric
 functions are generated from it once and take the parameter values at call
-time, so they also work on a batch of perturbed parameter sets.
+time, so they also work on a batch of perturbed parameter sets. A derivation
+is done once per process for each set of equations (:attr:`Model.equations
+<smclab.models.base.Model.equations>`): every model with the same vector
+field and output shares it, whatever its parameter values.
+
+What the laws receive at each sample is one :class:`CanonicalForm`, from this
+form or from another one with the same interface (the Case-1 coordinates of
+:mod:`smclab.laws.cascade`); what :func:`smclab.simulate` accepts as the
+controller's model is a :class:`CanonicalModel`.
 """
 
 from __future__ import annotations
 
 from functools import cached_property
+from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 import sympy as sp
 
-__all__ = ["NormalForm", "lie_derivative"]
+__all__ = ["CanonicalForm", "CanonicalModel", "NormalForm", "lie_derivative"]
+
+NO_EXTRAS = MappingProxyType({})
+
+
+class CanonicalForm(NamedTuple):
+    """The canonical form (5.3) at some state(s): what a law acts on.
+
+    ``xi_1' = xi_2, ..., xi_r' = phi + gamma (rho + Delta)``.
+
+    Attributes
+    ----------
+    xi : ndarray
+        Phase variables, shape ``(r,)`` or ``(r, N)``.
+    phi, gamma : ndarray
+        Drift and input gain of ``xi_r``, one per run.
+    extras : mapping of str -> ndarray
+        Further pieces a form supplies for laws that need them (empty for the
+        input-output form; the Case-1 form's ``f1_x3, f2, b, F_rest``).
+    """
+
+    xi: np.ndarray
+    phi: np.ndarray
+    gamma: np.ndarray
+    extras: MappingProxyType = NO_EXTRAS
+
+
+class CanonicalModel:
+    """What a controller's model provides: its canonical form.
+
+    :class:`~smclab.models.base.Model` and
+    :class:`~smclab.laws.cascade.CascadeModel` are the two kinds;
+    :func:`smclab.simulate` accepts either as ``controller_model``.
+    Subclasses provide
+
+    * ``normal_form``: an object with ``relative_degree``, ``extras_names``
+      (the keys of :attr:`CanonicalForm.extras`), ``model`` and
+      ``evaluate(x) -> CanonicalForm``;
+    * ``params``: the parameter set the form is evaluated with;
+    * :meth:`take`.
+    """
+
+    normal_form = None
+    params = None
+
+    def take(self, index):
+        """The model restricted to runs ``index`` of a batch (itself if nothing is per run)."""
+        raise NotImplementedError
 
 
 def lie_derivative(expr, field, x):
@@ -26,7 +83,7 @@ def lie_derivative(expr, field, x):
     return sum((sp.diff(expr, xi) * fi for xi, fi in zip(x, field)), sp.Integer(0))
 
 
-_DERIVATIONS = {}   # model.structure -> derivation; values are bound per model
+_DERIVATIONS = {}   # Model.equations -> derivation; parameter values are bound per model
 
 
 def _derive(model):
@@ -69,6 +126,9 @@ class NormalForm:
     param_symbols : tuple of sympy.Symbol
         Parameters the expressions depend on.
 
+    extras_names : tuple
+        Empty: this form supplies nothing beyond ``xi, phi, gamma``.
+
     Raises
     ------
     ValueError
@@ -76,9 +136,11 @@ class NormalForm:
         input never reaches it).
     """
 
+    extras_names = ()
+
     def __init__(self, model):
         self.model = model
-        key = model.structure
+        key = model.equations
         if key not in _DERIVATIONS:
             _DERIVATIONS[key] = _derive(model)
         d = _DERIVATIONS[key]
@@ -94,7 +156,7 @@ class NormalForm:
         return tuple(getattr(p, s.name) for s in self.param_symbols)
 
     def evaluate(self, x):
-        """``(xi, phi, gamma)`` at state(s) ``x`` in one pass.
+        """The canonical form at state(s) ``x``, in one pass.
 
         Parameters
         ----------
@@ -103,10 +165,9 @@ class NormalForm:
 
         Returns
         -------
-        xi : ndarray
-            Shape ``(r,)`` or ``(r, N)``.
-        phi, gamma : float or ndarray
-            Scalars or shape ``(N,)``.
+        CanonicalForm
+            ``xi`` of shape ``(r,)`` or ``(r, N)``; ``phi``, ``gamma`` scalars
+            or of shape ``(N,)``; no extras.
         """
         x = np.asarray(x, dtype=float)
         values = self._fn(x, self._param_values)
@@ -125,7 +186,7 @@ class NormalForm:
             phi = phi + np.zeros(runs)
         if np.shape(gamma) != runs:
             gamma = gamma + np.zeros(runs)
-        return xi, phi, gamma
+        return CanonicalForm(xi, phi, gamma)
 
     def xi(self, x):
         """Phase variables ``xi = (y, y', ..., y^(r-1))`` (4.48)."""

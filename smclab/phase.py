@@ -28,11 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .laws.base import check_scalar
-from .laws.ftsmc import check_exponent
+from . import validation
 from .laws.super_twisting import SmoothSuperTwisting, SuperTwisting
 from .models.integrator import Integrator
-from .simulate import SimulationResult, simulate
+from .simulation import SimulationResult, simulate
 
 __all__ = ["PlaneRuns", "simulate_plane", "convergence_time", "vector_field",
            "STALyapunov", "sta_lyapunov", "sta_time_bound", "terminal_solution",
@@ -197,8 +196,8 @@ def convergence_time(t, sigma, dsigma, eps=1e-2, mu=2.0):
     if t.ndim != 1 or sigma.shape != dsigma.shape or sigma.shape[-1] != t.size:
         raise ValueError(f"convergence_time: t {t.shape}, sigma {sigma.shape} and dsigma "
                          f"{dsigma.shape} must share the time axis (last)")
-    eps = check_scalar("convergence_time", "eps", eps)
-    mu = check_scalar("convergence_time", "mu", mu)
+    eps = validation.scalar("convergence_time", "eps", eps)
+    mu = validation.scalar("convergence_time", "mu", mu)
     if mu < 2:
         raise ValueError(f"convergence_time: mu = {mu:g} must be >= 2")
     norm = np.maximum(np.abs(sigma) ** (1 / mu), np.abs(dsigma) ** (1 / (mu - 1)))
@@ -335,9 +334,9 @@ def sta_lyapunov(k1, k3, L=0.0, P="moreno-osorio"):
     >>> lyap.certified, round(float(lyap.time_bound(1.0, 0.0)), 2)
     (True, 20.86)
     """
-    k1 = check_scalar("sta_lyapunov", "k1", k1)
-    k3 = check_scalar("sta_lyapunov", "k3", k3)
-    L = check_scalar("sta_lyapunov", "L", L, rule="nonnegative")
+    k1 = validation.scalar("sta_lyapunov", "k1", k1)
+    k3 = validation.scalar("sta_lyapunov", "k3", k3)
+    L = validation.scalar("sta_lyapunov", "L", L, rule="nonnegative")
     if isinstance(P, str):
         if P != "moreno-osorio":
             raise ValueError(f"sta_lyapunov: P = {P!r} must be 'moreno-osorio' or a 2x2 matrix")
@@ -382,9 +381,9 @@ def sta_time_bound(sigma0, dsigma0, k1, k3, L=0.0, P="moreno-osorio", published=
                                   np.asarray(dsigma0, dtype=float))
     if not isinstance(P, str) or P != "optimal":
         return sta_lyapunov(k1, k3, L, P).time_bound(s0, ds0, published=published)
-    k1 = check_scalar("sta_time_bound", "k1", k1)
-    k3 = check_scalar("sta_time_bound", "k3", k3)
-    L = check_scalar("sta_time_bound", "L", L, rule="nonnegative")
+    k1 = validation.scalar("sta_time_bound", "k1", k1)
+    k3 = validation.scalar("sta_time_bound", "k3", k3)
+    L = validation.scalar("sta_time_bound", "L", L, rule="nonnegative")
     z1, z2 = (np.ravel(z) for z in _zeta(k1, s0, ds0))
 
     def bound(a, b):                         # P = [[a, b], [b, 1]]; shapes broadcast
@@ -514,7 +513,7 @@ def terminal_time(S0, alpha, beta, p, q, eps=0.0):
         Zero where ``|S0| <= eps``.
     """
     alpha, beta, r = _terminal_args("terminal_time", alpha, beta, p, q)
-    eps = check_scalar("terminal_time", "eps", eps, rule="nonnegative")
+    eps = validation.scalar("terminal_time", "eps", eps, rule="nonnegative")
     S = np.abs(np.asarray(S0, dtype=float))
     with np.errstate(divide="ignore"):
         if beta == 0:
@@ -527,9 +526,9 @@ def terminal_time(S0, alpha, beta, p, q, eps=0.0):
 
 
 def _terminal_args(where, alpha, beta, p, q):
-    alpha = check_scalar(where, "alpha", alpha, rule="nonnegative")
-    beta = check_scalar(where, "beta", beta, rule="nonnegative")
+    alpha = validation.scalar(where, "alpha", alpha, rule="nonnegative")
+    beta = validation.scalar(where, "beta", beta, rule="nonnegative")
     if alpha == 0 and beta == 0:
         raise ValueError(f"{where}: alpha and beta cannot both be 0")
-    p, q = check_exponent(where, p, q)
+    p, q = validation.odd_exponents(where, p, q)
     return alpha, beta, (q - p) / q

@@ -1,9 +1,14 @@
 """Measurement chains for the sampled-data simulator: what the rig's controller sees.
 
-:func:`smclab.simulate` calls ``sensor.reset(t0, x0)`` once and then
-``sensor(t_k, x_k)`` at every sample instant ``t_k = t0 + k Ts``; the law
-receives the returned state instead of the true one. The classes here model
-the GoogolTech GBB1004 set-up of thesis Section 4.5:
+:func:`smclab.simulate` asks a sensor for its initial memory once,
+``state = sensor.initial_state(t0, x0)``, and then measures at every sample
+instant ``t_k = t0 + k Ts``, ``x_measured, state = sensor.measure(t_k, state,
+x_k)``; the law receives the measured state instead of the true one. A sensor
+is a description: its memory (the previous sample of a difference, a
+differentiator's internal states, the noise generator) lives in that
+``state``, which the simulator owns, so one sensor object can serve any
+number of simulations. The classes here model the GoogolTech GBB1004 set-up
+of thesis Section 4.5:
 
 * :class:`Quantizer` - the ball position read on a grid of the rig's
   resolution (the text states an accuracy of +-1 mm);
@@ -18,8 +23,11 @@ the GoogolTech GBB1004 set-up of thesis Section 4.5:
   ``Quantizer(1e-3) >> BackwardDifference(2e-3)``.
 
 Every stage works on one run (``x`` of shape ``(n,)``) or a batch
-(``(n, N)``), never modifies its input, and is deterministic: the same
-calls give the same outputs (the noise stage reseeds on :meth:`Sensor.reset`).
+(``(n, N)``), never modifies its input or its state, and is deterministic:
+the same calls give the same outputs (the noise stage starts its generator
+from its seed in :meth:`Sensor.initial_state`). For a batch, every array in a
+state has the runs on its last axis, so that the simulator can drop the runs
+that have stopped.
 
 References
 ----------
@@ -36,32 +44,13 @@ import numbers
 
 import numpy as np
 
+from . import validation
+
 __all__ = ["Sensor", "ExactState", "Quantizer", "GaussianNoise", "BackwardDifference",
            "LevantDifferentiator", "Chain", "rig_sensor"]
 
 
 # -- argument checking ----------------------------------------------------------------
-def _positive(owner, name, value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{owner}: {name} = {value!r} must be a number")
-    value = float(value)
-    if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{owner}: {name} = {value!r} must be a positive finite number")
-    return value
-
-
-def _indices(owner, name, index):
-    items = (index,) if isinstance(index, (numbers.Integral, np.integer)) else tuple(index)
-    if not items:
-        raise ValueError(f"{owner}: {name} = {index!r} must name at least one state")
-    for i in items:
-        if isinstance(i, bool) or not isinstance(i, (numbers.Integral, np.integer)) or i < 0:
-            raise ValueError(f"{owner}: {name} = {index!r} must hold state indices >= 0")
-    if len(set(items)) != len(items):
-        raise ValueError(f"{owner}: {name} = {index!r} repeats a state index")
-    return tuple(int(i) for i in items)
-
-
 def _pairs(owner, pairs):
     try:
         pairs = tuple((int(p), int(v)) for p, v in pairs)
@@ -73,16 +62,6 @@ def _pairs(owner, pairs):
         raise ValueError(f"{owner}: pairs = {pairs!r} must be non-empty, with distinct "
                          "state indices >= 0")
     return pairs
-
-
-def _per_pair(owner, name, value, n):
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    if arr.ndim != 1 or arr.size not in (1, n):
-        raise ValueError(f"{owner}: {name} = {value!r} must be a number or one value per "
-                         f"pair ({n})")
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(f"{owner}: {name} = {value!r} must be positive and finite")
-    return np.broadcast_to(arr, (n,)).copy()
 
 
 def _state(owner, x, needed):
@@ -101,18 +80,46 @@ class Sensor:
 
     A stage maps the state it receives at a sample instant to the state the
     next stage (or the controller) sees. Subclasses implement
-    :meth:`measure`; stateful ones also :meth:`reset`.
+    :meth:`measure`; stages with memory also :meth:`initial_state`, and
+    stages built for one sample period :meth:`check_period`.
     """
 
-    def reset(self, t, x):
-        """Forget everything measured before ``t`` (called once, before the first sample)."""
+    def initial_state(self, t, x):
+        """The stage's memory before the first sample ``t`` (a dict; empty if it has none).
 
-    def measure(self, t, x):
-        """The measured state at sample time ``t`` from the incoming state ``x``."""
+        Parameters
+        ----------
+        t : float
+            Time of the first sample.
+        x : ndarray
+            The first incoming state, shape ``(n,)`` or ``(n, N)``.
+        """
+        return {}
+
+    def measure(self, t, state, x):
+        """The measured state at sample time ``t``, and the stage's memory after it.
+
+        Parameters
+        ----------
+        t : float
+            Sample time.
+        state : dict
+            The memory from :meth:`initial_state` or the previous
+            :meth:`measure`; not modified.
+        x : array_like
+            The incoming state, shape ``(n,)`` or ``(n, N)``; not modified.
+
+        Returns
+        -------
+        x_measured : ndarray
+            Same shape as `x`.
+        state : dict
+            The memory to pass with the next sample.
+        """
         raise NotImplementedError
 
-    def __call__(self, t, x):
-        return self.measure(float(t), x)
+    def check_period(self, Ts):
+        """Raise if the stage was built for another sample period than ``Ts``."""
 
     def __rshift__(self, other):
         """``a >> b``: apply ``a`` first, then ``b``."""
@@ -124,8 +131,8 @@ class Sensor:
 class ExactState(Sensor):
     """The true state, unchanged (what :func:`smclab.simulate` uses without a sensor)."""
 
-    def measure(self, t, x):
-        return np.array(x, dtype=float)
+    def measure(self, t, state, x):
+        return np.array(x, dtype=float), state
 
     def __repr__(self):
         return "ExactState()"
@@ -148,25 +155,21 @@ class Quantizer(Sensor):
     Examples
     --------
     >>> q = Quantizer(1e-3)
-    >>> q(0.0, [0.28049, 0.1, 0.0, 0.0])[0]
+    >>> y, _ = q.measure(0.0, {}, [0.28049, 0.1, 0.0, 0.0])
+    >>> y[0]
     np.float64(0.28)
     """
 
     def __init__(self, step, index=0):
-        self.index = _indices("Quantizer", "index", index)
-        steps = np.atleast_1d(np.asarray(step, dtype=float))
-        if steps.ndim != 1 or steps.size not in (1, len(self.index)):
-            raise ValueError(f"Quantizer: step = {step!r} must be a number or one value "
-                             f"per index {self.index}")
-        if not np.all(np.isfinite(steps)) or np.any(steps <= 0):
-            raise ValueError(f"Quantizer: step = {step!r} must be positive and finite")
-        self.step = np.broadcast_to(steps, (len(self.index),)).copy()
+        self.index = validation.indices("Quantizer", "index", index)
+        self.step = validation.array("Quantizer", "step", step, length=len(self.index),
+                                     per="index")
 
-    def measure(self, t, x):
+    def measure(self, t, state, x):
         y = _state("Quantizer", x, max(self.index)).copy()
         for i, q in zip(self.index, self.step):
             y[i] = q * np.round(y[i] / q)
-        return y
+        return y, state
 
     def __repr__(self):
         return f"Quantizer(step={self.step.tolist()}, index={list(self.index)})"
@@ -181,32 +184,41 @@ class GaussianNoise(Sensor):
         Standard deviation(s), one or one per entry of ``index``.
     index : int or sequence of int, default 0
     seed : int, default 0
-        Seed of the generator, drawn afresh at every :meth:`reset`, so two
+        Seed of the generator, which every simulation starts afresh, so two
         simulations with the same seed see the same noise.
+
+    Notes
+    -----
+    Each sample draws one value per run of the whole batch for each entry of
+    ``index``, in that order, from one generator (numpy's default, PCG64):
+    what a run receives depends on the seed, its position in the batch and
+    the sample, not on which other runs have stopped.
     """
 
     def __init__(self, std, index=0, seed=0):
-        self.index = _indices("GaussianNoise", "index", index)
-        stds = np.atleast_1d(np.asarray(std, dtype=float))
-        if stds.ndim != 1 or stds.size not in (1, len(self.index)):
-            raise ValueError(f"GaussianNoise: std = {std!r} must be a number or one value "
-                             f"per index {self.index}")
-        if not np.all(np.isfinite(stds)) or np.any(stds < 0):
-            raise ValueError(f"GaussianNoise: std = {std!r} must be >= 0 and finite")
+        self.index = validation.indices("GaussianNoise", "index", index)
+        self.std = validation.array("GaussianNoise", "std", std, length=len(self.index),
+                                    per="index", rule="nonnegative")
         if isinstance(seed, bool) or not isinstance(seed, (numbers.Integral, np.integer)):
             raise TypeError(f"GaussianNoise: seed = {seed!r} must be an integer")
-        self.std = np.broadcast_to(stds, (len(self.index),)).copy()
         self.seed = int(seed)
-        self._rng = np.random.default_rng(self.seed)
 
-    def reset(self, t, x):
-        self._rng = np.random.default_rng(self.seed)
+    def initial_state(self, t, x):
+        shape = np.shape(x)[1:]
+        runs = np.arange(shape[0]) if shape else None
+        return {"generator": np.random.PCG64(self.seed).state, "shape": shape, "runs": runs}
 
-    def measure(self, t, x):
+    def measure(self, t, state, x):
         y = _state("GaussianNoise", x, max(self.index)).copy()
+        bits = np.random.PCG64(0)          # any seed: the state is replaced at once
+        bits.state = state["generator"]
+        rng = np.random.Generator(bits)
+        runs = state["runs"]
+        everyone = runs is None or runs.size == state["shape"][0]
         for i, s in zip(self.index, self.std):
-            y[i] = y[i] + s * self._rng.standard_normal(np.shape(y[i]))
-        return y
+            noise = rng.standard_normal(state["shape"])
+            y[i] = y[i] + s * (noise if everyone else noise[runs])
+        return y, {**state, "generator": bits.state}
 
     def __repr__(self):
         return f"GaussianNoise(std={self.std.tolist()}, index={list(self.index)}, seed={self.seed})"
@@ -218,31 +230,32 @@ class _Differentiator(Sensor):
     name = "differentiator"
 
     def __init__(self, Ts, pairs, initial):
-        self.Ts = _positive(self.name, "Ts", Ts)
+        self.Ts = validation.scalar(self.name, "Ts", Ts)
         self.pairs = _pairs(self.name, pairs)
-        if initial not in ("zero", "exact"):
-            raise ValueError(f"{self.name}: initial = {initial!r} must be 'zero' or 'exact'")
-        self.initial = initial
-        self._t = None
+        self.initial = validation.one_of(self.name, "initial", initial, ("zero", "exact"))
 
-    def reset(self, t, x):
-        self._t = None
+    def check_period(self, Ts):
+        if abs(Ts - self.Ts) > 1e-9 * self.Ts:
+            raise ValueError(f"{self.name}: built for Ts = {self.Ts:g} s, but the controller "
+                             f"samples every {Ts:g} s; give it the controller's sample period")
 
-    def _tick(self, t):
-        """True at the first call after reset; checks the calls come every Ts."""
-        first = self._t is None
-        if not first:
-            dt = t - self._t
+    def _tick(self, state, t):
+        """Whether ``t`` is the first sample; checks that samples come every Ts."""
+        last = state["t"]
+        if last is not None:
+            dt = t - last
             if abs(dt - self.Ts) > 1e-9 * max(1.0, self.Ts) + 1e-12 * abs(t):
                 raise ValueError(
                     f"{self.name}: called at t = {t:.6g} s, {dt:.6g} s after the previous "
                     f"sample, but it was built for Ts = {self.Ts:g} s; give it the "
                     "controller's sample period")
-        self._t = t
-        return first
+        return last is None
 
     def _incoming(self, x):
         return _state(self.name, x, max(i for pair in self.pairs for i in pair)).copy()
+
+    def _first_velocity(self, y, v):
+        return 0.0 * y[v] if self.initial == "zero" else np.array(y[v], dtype=float)
 
 
 class BackwardDifference(_Differentiator):
@@ -271,23 +284,18 @@ class BackwardDifference(_Differentiator):
 
     def __init__(self, Ts, pairs=((0, 1), (2, 3)), initial="zero"):
         super().__init__(Ts, pairs, initial)
-        self._previous = None
 
-    def reset(self, t, x):
-        super().reset(t, x)
-        self._previous = None
+    def initial_state(self, t, x):
+        return {"t": None, "previous": None}
 
-    def measure(self, t, x):
+    def measure(self, t, state, x):
         y = self._incoming(x)
-        first = self._tick(t)
+        first = self._tick(state, t)
         positions = np.array([y[p] for p, _ in self.pairs])
         for j, (p, v) in enumerate(self.pairs):
-            if first:
-                y[v] = 0.0 * y[v] if self.initial == "zero" else y[v]
-            else:
-                y[v] = (positions[j] - self._previous[j]) / self.Ts
-        self._previous = positions
-        return y
+            y[v] = self._first_velocity(y, v) if first else \
+                (positions[j] - state["previous"][j]) / self.Ts
+        return y, {"t": t, "previous": positions}
 
     def __repr__(self):
         return f"BackwardDifference(Ts={self.Ts:g}, pairs={list(self.pairs)})"
@@ -334,35 +342,29 @@ class LevantDifferentiator(_Differentiator):
 
     def __init__(self, Ts, L, pairs=((0, 1), (2, 3)), lambdas=(1.5, 1.1), initial="zero"):
         super().__init__(Ts, pairs, initial)
-        self.L = _per_pair(self.name, "L", L, len(self.pairs))
+        self.L = validation.array(self.name, "L", L, length=len(self.pairs), per="pair")
         lam = np.asarray(lambdas, dtype=float)
         if lam.shape != (2,) or not np.all(np.isfinite(lam)) or np.any(lam <= 0):
             raise ValueError(f"{self.name}: lambdas = {lambdas!r} must be two positive numbers")
         self.lambdas = (float(lam[0]), float(lam[1]))
-        self._z = None
 
-    def reset(self, t, x):
-        super().reset(t, x)
-        self._z = None
+    def initial_state(self, t, x):
+        return {"t": None, "z": None}
 
-    def measure(self, t, x):
+    def measure(self, t, state, x):
         y = self._incoming(x)
-        first = self._tick(t)
         lam1, lam0 = self.lambdas
-        if first:
-            self._z = [[np.array(y[p], dtype=float),
-                        0.0 * y[v] if self.initial == "zero" else np.array(y[v], dtype=float)]
-                       for p, v in self.pairs]
+        z = state["z"]
+        if self._tick(state, t):
+            z = np.array([[y[p], self._first_velocity(y, v)] for p, v in self.pairs])
+        z_new = np.empty_like(z)
         for j, (p, v) in enumerate(self.pairs):
-            z0, z1 = self._z[j]
-            L = self.L[j]
+            (z0, z1), L = z[j], self.L[j]
             err = z0 - y[p]
             s = np.sign(err)
-            z0 = z0 + self.Ts * (z1 - lam1 * np.sqrt(L * np.abs(err)) * s)
-            z1 = z1 - self.Ts * lam0 * L * s
-            self._z[j] = [z0, z1]
-            y[v] = z1
-        return y
+            z_new[j, 0] = z0 + self.Ts * (z1 - lam1 * np.sqrt(L * np.abs(err)) * s)
+            z_new[j, 1] = y[v] = z1 - self.Ts * lam0 * L * s
+        return y, {"t": t, "z": z_new}
 
     def __repr__(self):
         return (f"LevantDifferentiator(Ts={self.Ts:g}, L={self.L.tolist()}, "
@@ -372,6 +374,8 @@ class LevantDifferentiator(_Differentiator):
 class Chain(Sensor):
     """Stages applied in order: the output of one is the input of the next.
 
+    Its state is the tuple of its stages' states.
+
     Parameters
     ----------
     *stages : Sensor
@@ -380,10 +384,12 @@ class Chain(Sensor):
     Examples
     --------
     >>> chain = Quantizer(1e-3) >> BackwardDifference(2e-3)
-    >>> chain.reset(0.0, [0.28, 0.0, 0.0, 0.0])
-    >>> [float(v) for v in chain(0.0, [0.2804, 0.0, 0.0, 0.0])]
+    >>> state = chain.initial_state(0.0, [0.28, 0.0, 0.0, 0.0])
+    >>> y, state = chain.measure(0.0, state, [0.2804, 0.0, 0.0, 0.0])
+    >>> [float(v) for v in y]
     [0.28, 0.0, 0.0, 0.0]
-    >>> round(float(chain(0.002, [0.2807, 0.0, 0.0, 0.0])[1]), 6)
+    >>> y, state = chain.measure(0.002, state, [0.2807, 0.0, 0.0, 0.0])
+    >>> round(float(y[1]), 6)
     0.5
     """
 
@@ -397,15 +403,20 @@ class Chain(Sensor):
             flat.extend(s.stages if isinstance(s, Chain) else [s])
         self.stages = tuple(flat)
 
-    def reset(self, t, x):
-        for s in self.stages:
-            s.reset(t, x)
+    def initial_state(self, t, x):
+        return tuple(s.initial_state(t, x) for s in self.stages)
 
-    def measure(self, t, x):
+    def measure(self, t, state, x):
         y = np.array(x, dtype=float)
+        states = []
+        for stage, memory in zip(self.stages, state):
+            y, memory = stage.measure(t, memory, y)
+            states.append(memory)
+        return y, tuple(states)
+
+    def check_period(self, Ts):
         for s in self.stages:
-            y = s.measure(t, y)
-        return y
+            s.check_period(Ts)
 
     def __repr__(self):
         return " >> ".join(repr(s) for s in self.stages)
@@ -451,7 +462,7 @@ def rig_sensor(velocity="backward", *, Ts, resolution, angle_resolution=None, L=
     if len(kinds) != len(pairs) or any(k not in _VELOCITY for k in kinds):
         raise ValueError(f"rig_sensor: velocity = {velocity!r} must be one of {_VELOCITY} "
                          f"or one of them per pair ({len(pairs)})")
-    Ls = _per_pair("rig_sensor", "L", L, len(pairs))
+    Ls = validation.array("rig_sensor", "L", L, length=len(pairs), per="pair")
     stages = []
     steps = [(pairs[0][0], resolution)]
     if len(pairs) > 1:

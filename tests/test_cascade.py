@@ -10,7 +10,7 @@ import sympy as sp
 
 import smclab
 from conftest import random_ball_beam_states
-from smclab.laws.cascade import CascadeForm, CascadeISMC, CascadeModel, CascadeTerms
+from smclab.laws.cascade import CascadeForm, CascadeISMC, CascadeModel
 from smclab.data import scenario
 from smclab.gains import gain_set
 from smclab.laws.printed import PrintedCascadeISMC, PrintedISMC
@@ -126,11 +126,12 @@ def test_cascade_law_identity_on_the_ball_beam(form, thesis_ball_beam, rng):
     X = random_ball_beam_states(rng, 100)
     c, k0, Kg = np.array(C_43), np.array([7.5, 19.25, 17.75, 7.0]), 5.0
     law = CascadeISMC(c=c, k0=k0, K=Kg)
-    e, F, a = form.evaluate(X)
-    law.reset(0.0, e)
-    np.testing.assert_allclose(law.state["z"], -(c @ e[:3] + e[3]))
-    law.state["z"] = law.state["z"] + rng.normal(size=100)
-    u, sigma, rates = law.evaluate(e, F, a, 0.0)
+    at_X = form.evaluate(X)
+    e = at_X.xi
+    state = law.initial_state(0.0, at_X)
+    np.testing.assert_allclose(state["z"], -(c @ e[:3] + e[3]))
+    state = {"z": state["z"] + rng.normal(size=100)}
+    u, sigma, rates = law.evaluate(0.0, state, at_X)
     e4_dot = _numeric_e4_dot(thesis_ball_beam, X, u)
     np.testing.assert_allclose(c @ e[1:] + e4_dot + rates["z"], -Kg * np.sign(sigma), atol=1e-9)
     np.testing.assert_allclose(e4_dot, -k0 @ e - Kg * np.sign(sigma), atol=1e-9)
@@ -138,22 +139,24 @@ def test_cascade_law_identity_on_the_ball_beam(form, thesis_ball_beam, rng):
 
 def test_printed_cascade_law_identity_on_the_ball_beam(thesis_ball_beam, rng):
     plant = smclab.BallBeam()
-    cm = CascadeModel(plant, terms=True)
+    cm = CascadeModel(plant)
     X = random_ball_beam_states(rng, 100)
-    e, terms, a = cm.normal_form.evaluate(X)
-    assert isinstance(terms, CascadeTerms)
+    at_X = cm.normal_form.evaluate(X)
+    e, pieces = at_X.xi, at_X.extras
+    assert set(pieces) == {"f1_x3", "f2", "b", "F_rest"}
     c, k0, Kg = np.array(C_43), np.array([7.5, 19.25, 17.75, 7.0]), 5.0
     for b_in_z in (False, True):
         law = PrintedCascadeISMC(c=c, k0=k0, K=Kg, b_in_z=b_in_z)
-        law.reset(0.0, e)
-        u, sigma, rates = law.evaluate(e, terms, a, 0.0)
+        u, sigma, rates = law.evaluate(0.0, law.initial_state(0.0, at_X), at_X)
         rho0 = -k0 @ e
         e4_dot = _numeric_e4_dot(thesis_ball_beam, X, u)
         sigma_dot = c @ e[1:] + e4_dot + rates["z"]
-        expected = -Kg * np.sign(sigma) + (0 if b_in_z else terms.f1_x3 * (terms.b - 1) * rho0)
+        expected = -Kg * np.sign(sigma) + (0 if b_in_z else pieces["f1_x3"] * (pieces["b"] - 1) * rho0)
         np.testing.assert_allclose(sigma_dot, expected, atol=1e-9)
     with pytest.raises(TypeError, match="CascadeModel"):
-        law.evaluate(e, terms.F, a, 0.0)
+        law.evaluate(0.0, {"z": np.zeros(100)}, at_X._replace(extras={}))
+    with pytest.raises(TypeError, match=r"needs the canonical form's \['f1_x3', 'f2', 'b', 'F_rest'\]"):
+        smclab.simulate(plant, law, [0.2, 0, 0, 0], 0.1)
 
 
 def test_printed_4_51_leaves_the_manifold(rng):
@@ -163,8 +166,8 @@ def test_printed_4_51_leaves_the_manifold(rng):
     law = PrintedISMC(c=c, k0=k0, K=Kg)
     e = rng.normal(size=(4, 50))
     phi, gamma = rng.normal(size=50), -rng.uniform(0.2, 2, 50)
-    law.reset(0.0, e)
-    u, sigma, rates = law.evaluate(e, phi, gamma, 0.0)
+    form = smclab.CanonicalForm(e, phi, gamma)
+    u, sigma, rates = law.evaluate(0.0, law.initial_state(0.0, form), form)
     rho0 = -k0 @ e
     sigma_dot = c @ e[1:] + phi + gamma * u + rates["z"]
     expected = 2 * c[1] * e[2] + 2 * c[2] * e[3] + (1 - gamma) * rho0 - phi - Kg * np.sign(sigma)
@@ -189,7 +192,7 @@ def test_case1_equals_case2_in_closed_loop_and_printed_case1_fails():
     np.testing.assert_allclose(case1.u, case2.u, atol=1e-9)
     assert case1.sigma[0] == pytest.approx(0.0, abs=1e-12)
     printed = smclab.simulate(plant, PrintedCascadeISMC(c=C_43, k0=k0, K=5, reference=r_d),
-                              x0, 3.0, disturbance=delta, controller_model=CascadeModel(plant, terms=True))
+                              x0, 3.0, disturbance=delta, controller_model=CascadeModel(plant))
     assert printed.status.code == "left domain"
 
 
@@ -201,3 +204,20 @@ def test_cascade_form_refuses_other_structures():
     with pytest.raises(ValueError, match="relative degree"):
         smclab.simulate(smclab.BallBeam(), CascadeISMC(c=(1, 1), k0=(1, 3, 3), K=1),
                         [0.2, 0, 0, 0], 0.1, controller_model=CascadeModel(smclab.BallBeam()))
+
+
+def test_case1_derivation_is_shared_by_models_with_the_same_equations():
+    """Derived once per set of equations: another CascadeModel of the ball and beam, with other
+    parameter values, reuses it (the derivation takes sympy over a second), and evaluates
+    with its own parameters; other equations get their own."""
+    p = smclab.BallBeamParams.from_table()
+    nominal, heavy = CascadeModel(smclab.BallBeam()), CascadeModel(smclab.BallBeam(p.replace(m=2 * p.m)))
+    assert heavy.normal_form._fn is nominal.normal_form._fn
+    assert heavy.normal_form.F_expr is nominal.normal_form.F_expr
+    x = np.array([0.3, 0.1, 0.05, 0.2])
+    heavy_form, nominal_form = heavy.normal_form.evaluate(x), nominal.normal_form.evaluate(x)
+    np.testing.assert_allclose(heavy_form.gamma, smclab.BallBeam(p.replace(m=2 * p.m)).normal_form.gamma(x))
+    assert heavy_form.gamma != nominal_form.gamma
+    assert smclab.BallBeam().normal_form._fn is smclab.BallBeam(p.replace(m=2 * p.m)).normal_form._fn
+    assert smclab.BallBeam(full=True).equations != smclab.BallBeam().equations
+    assert smclab.Integrator(2).normal_form._fn is not smclab.Integrator(3).normal_form._fn

@@ -155,8 +155,21 @@ def test_public_names_load_on_first_use_and_are_listed():
         smclab.BallBeem  # noqa: B018
 
 
-def test_smclab_simulate_stays_the_function_once_its_module_is_loaded():
-    """Loading a submodule binds it to the package's attribute: smclab.simulate must not become the module."""
-    code = ("from smclab.simulate import RunStatus\nimport smclab, smclab.sensors\n"
-            "assert callable(smclab.simulate) and smclab.simulate.__name__ == 'simulate', smclab.simulate")
-    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT.parent)
+def test_every_module_is_importable_by_its_name_and_none_is_shadowed():
+    """``import smclab.x.y`` gives a module, bound as the attribute y of smclab.x, in a fresh
+    interpreter that imports them all; smclab.simulate stays the function."""
+    code = """
+import importlib, pkgutil, sys, types
+import smclab
+names = [m.name for m in pkgutil.walk_packages(smclab.__path__, "smclab.") if not m.name.endswith("__main__")]
+assert "smclab.simulation" in names and "smclab.validation" in names, names
+for name in names:
+    module = importlib.import_module(name)
+    parent, _, leaf = name.rpartition(".")
+    assert isinstance(module, types.ModuleType) and getattr(sys.modules[parent], leaf) is module, name
+assert isinstance(smclab.simulate, types.FunctionType) and smclab.simulate.__module__ == "smclab.simulation.loop"
+print(len(names))
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT.parent)
+    assert result.returncode == 0, result.stderr
+    assert int(result.stdout) > 20

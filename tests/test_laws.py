@@ -92,63 +92,72 @@ def test_pole_placement_with_place_and_acker():
 
 # -- design identities: sigma' after the law is applied, on random canonical states
 def _canonical_sample(rng, n, N=64):
+    """A random canonical form at a random time t, and a sinusoidal reference.
+
+    The reference's derivatives are written out here (not taken from smclab), so
+    the errors e = xi - r^(0..n-1) and the feed-forward r^(n) that the law must use
+    are known independently of it.
+    """
+    A, w, offset, phase = rng.uniform(0.5, 2.0, 4)
+    t = rng.uniform(0.0, 5.0)
+    r = [A * w ** k * np.sin(w * t + phase + k * np.pi / 2) for k in range(n + 1)]
+    r[0] += offset
     e = rng.normal(size=(n, N))
-    phi = rng.normal(size=N)
-    gamma = rng.uniform(0.2, 2, N) * rng.choice([-1, 1], N)
-    r_n = rng.normal()
-    return e, phi, gamma, r_n
+    form = smclab.CanonicalForm(xi=e + np.array(r[:n])[:, None], phi=rng.normal(size=N),
+                                gamma=rng.uniform(0.2, 2, N) * rng.choice([-1, 1], N))
+    reference = smclab.Sinusoid(A, w, offset=offset, phase=phase)
+    return form, e, r[n], t, reference
 
 
 def test_fosmc_gives_sigma_dot_minus_K_sign(rng):
     c, K = np.array([6.0, 11, 6]), 50.0
-    law = smclab.FOSMC(c=c, K=K)
-    e, phi, gamma, r_n = _canonical_sample(rng, 4)
-    u, sigma, _ = law.evaluate(e, phi, gamma, r_n)
+    form, e, r_n, t, ref = _canonical_sample(rng, 4)
+    law = smclab.FOSMC(c=c, K=K, reference=ref)
+    u, sigma, _ = law.evaluate(t, {}, form)
     np.testing.assert_allclose(sigma, c @ e[:3] + e[3])
-    e4_dot = phi + gamma * u - r_n
+    e4_dot = form.phi + form.gamma * u - r_n
     np.testing.assert_allclose(c @ e[1:] + e4_dot, -K * np.sign(sigma), atol=1e-9)
 
 
 def test_super_twisting_gives_sigma_dot_rho1(rng):
     c, k = np.array([6.0, 11, 6]), (3.0, 3.0, 2.0, 0.5)
-    law = smclab.SuperTwisting(c=c, k=k)
-    e, phi, gamma, r_n = _canonical_sample(rng, 4)
-    law.state = {"omega": rng.normal(size=e.shape[1])}
-    u, sigma, rates = law.evaluate(e, phi, gamma, r_n)
+    form, e, r_n, t, ref = _canonical_sample(rng, 4)
+    law = smclab.SuperTwisting(c=c, k=k, reference=ref)
+    state = {"omega": rng.normal(size=e.shape[1])}
+    u, sigma, rates = law.evaluate(t, state, form)
     s = c @ e[:3] + e[3]
-    rho1 = -k[0] * np.sqrt(np.abs(s)) * np.sign(s) - k[1] * s + law.state["omega"]
-    np.testing.assert_allclose(c @ e[1:] + phi + gamma * u - r_n, rho1, atol=1e-9)
+    rho1 = -k[0] * np.sqrt(np.abs(s)) * np.sign(s) - k[1] * s + state["omega"]
+    np.testing.assert_allclose(c @ e[1:] + form.phi + form.gamma * u - r_n, rho1, atol=1e-9)
     np.testing.assert_allclose(rates["omega"], -k[2] * np.sign(s) - k[3] * s)
 
 
 def test_smooth_super_twisting_with_mu_2_is_reduced_super_twisting(rng):
-    e, phi, gamma, r_n = _canonical_sample(rng, 4)
+    form, e, r_n, t, ref = _canonical_sample(rng, 4)
     z = rng.normal(size=e.shape[1])
-    ssta = smclab.SmoothSuperTwisting(c=(6, 11, 6), k=(3, 2), mu=2)
-    sta = smclab.SuperTwisting(c=(6, 11, 6), k=(3, 0, 2, 0))
-    ssta.state, sta.state = {"z": z}, {"omega": z}
-    u1, s1, r1 = ssta.evaluate(e, phi, gamma, r_n)
-    u2, s2, r2 = sta.evaluate(e, phi, gamma, r_n)
+    ssta = smclab.SmoothSuperTwisting(c=(6, 11, 6), k=(3, 2), mu=2, reference=ref)
+    sta = smclab.SuperTwisting(c=(6, 11, 6), k=(3, 0, 2, 0), reference=ref)
+    u1, s1, r1 = ssta.evaluate(t, {"z": z}, form)
+    u2, s2, r2 = sta.evaluate(t, {"omega": z}, form)
     np.testing.assert_allclose(u1, u2, rtol=1e-12)
     np.testing.assert_allclose(r1["z"], r2["omega"])
     # for mu > 2 the integral term is continuous at sigma = 0
     ssta3 = smclab.SmoothSuperTwisting(c=(1,), k=(1, 1), mu=3)
-    ssta3.state = {"z": np.zeros(3)}
-    _, _, rates = ssta3.evaluate(np.array([[-1e-9, 0, 1e-9], [0, 0, 0]]),
-                                 np.zeros(3), np.ones(3), 0.0)
+    near_zero = smclab.CanonicalForm(np.array([[-1e-9, 0, 1e-9], [0, 0, 0]]), np.zeros(3),
+                                     np.ones(3))
+    _, _, rates = ssta3.evaluate(0.0, {"z": np.zeros(3)}, near_zero)
     assert np.max(np.abs(rates["z"])) < 1e-2
 
 
 def test_ismc_gives_sigma_dot_minus_K_sign_and_nominal_chain(rng):
     c, k0, K = np.array([1.0, 2.0, 3.0]), np.array([24.0, 50, 35, 10]), 5.0
-    law = smclab.ISMC(c=c, k0=k0, K=K)
-    e, phi, gamma, r_n = _canonical_sample(rng, 4)
-    law.reset(0.0, e)
+    form, e, r_n, t, ref = _canonical_sample(rng, 4)
+    law = smclab.ISMC(c=c, k0=k0, K=K, reference=ref)
+    state = law.initial_state(t, form)
     sigma0 = c @ e[:3] + e[3]
-    np.testing.assert_allclose(law.state["z"], -sigma0)      # z(0) = -sigma0(e(0))
-    law.state["z"] = law.state["z"] + rng.normal(size=e.shape[1])
-    u, sigma, rates = law.evaluate(e, phi, gamma, r_n)
-    e4_dot = phi + gamma * u - r_n
+    np.testing.assert_allclose(state["z"], -sigma0)      # z(0) = -sigma0(e(0))
+    state = {"z": state["z"] + rng.normal(size=e.shape[1])}
+    u, sigma, rates = law.evaluate(t, state, form)
+    e4_dot = form.phi + form.gamma * u - r_n
     sigma_dot = c @ e[1:] + e4_dot + rates["z"]
     np.testing.assert_allclose(sigma_dot, -K * np.sign(sigma), atol=1e-9)
     np.testing.assert_allclose(e4_dot, -k0 @ e - K * np.sign(sigma), atol=1e-9)
@@ -156,12 +165,12 @@ def test_ismc_gives_sigma_dot_minus_K_sign_and_nominal_chain(rng):
 
 def test_ftsmc_gives_sigma_dot_minus_K_sign(rng):
     c, a, b, p, q, K = np.array([18.0, 10]), 0.45, 0.5, 3, 9, 1.0
-    law = smclab.FTSMC(c=c, alpha=a, beta=b, p=p, q=q, K=K)
-    e, phi, gamma, r_n = _canonical_sample(rng, 4)
-    u, sigma, _ = law.evaluate(e, phi, gamma, r_n)
+    form, e, r_n, t, ref = _canonical_sample(rng, 4)
+    law = smclab.FTSMC(c=c, alpha=a, beta=b, p=p, q=q, K=K, reference=ref)
+    u, sigma, _ = law.evaluate(t, {}, form)
     S = c @ e[:2] + e[2]
     S_dot = c @ e[1:3] + e[3]
-    S_ddot = c @ e[2:4] + phi + gamma * u - r_n
+    S_ddot = c @ e[2:4] + form.phi + form.gamma * u - r_n
     np.testing.assert_allclose(sigma, S_dot + a * S + b * np.cbrt(S))   # p/q = 1/3
     sigma_dot = S_ddot + a * S_dot + b * (p / q) * np.abs(S) ** (p / q - 1) * S_dot
     np.testing.assert_allclose(sigma_dot, -K * np.sign(sigma), atol=1e-8)
@@ -170,7 +179,7 @@ def test_ftsmc_gives_sigma_dot_minus_K_sign(rng):
 def test_ftsmc_singularity_is_bounded_by_the_floor():
     law = gain_set("5.1", "FTSMC", "simulation").make_law(s_floor=1e-4)
     e = np.array([[0.0], [0.0], [0.0], [1.0]])    # S = 0 with S' = 1
-    u, sigma, _ = law.evaluate(e, np.zeros(1), -np.ones(1), 0.0)
+    u, sigma, _ = law.evaluate(0.0, {}, smclab.CanonicalForm(e, np.zeros(1), -np.ones(1)))
     # |u| <= c2 |S'| + alpha |S'| + beta (p/q) s_floor^(p/q - 1) |S'| + K, with gamma = -1
     ratio = law.p / law.q
     bound = law.c[1] + law.alpha + law.beta * ratio * 1e-4 ** (ratio - 1) + law.K
@@ -188,11 +197,11 @@ def test_printed_fosmc_5_40_repels_the_surface_where_gamma_is_negative(rng):
     """E09: with the switching term outside 1/h_s, sigma' = -gamma K sign(sigma)."""
     from smclab.laws.printed import PrintedFOSMC
     c, K = np.array([6.0, 11, 6]), 50.0
-    law = PrintedFOSMC(c=c, K=K)
-    e, phi, gamma, r_n = _canonical_sample(rng, 4)
-    gamma = -np.abs(gamma)                        # the ball and beam's h_s < 0
-    u, sigma, _ = law.evaluate(e, phi, gamma, r_n)
-    sigma_dot = c @ e[1:] + phi + gamma * u - r_n
+    form, e, r_n, t, ref = _canonical_sample(rng, 4)
+    law = PrintedFOSMC(c=c, K=K, reference=ref)
+    gamma = -np.abs(form.gamma)                   # the ball and beam's h_s < 0
+    u, sigma, _ = law.evaluate(t, {}, form._replace(gamma=gamma))
+    sigma_dot = c @ e[1:] + form.phi + gamma * u - r_n
     np.testing.assert_allclose(sigma_dot, -gamma * K * np.sign(sigma), atol=1e-9)
     assert np.all(sigma * sigma_dot > 0)
 

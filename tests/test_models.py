@@ -115,3 +115,22 @@ def test_batched_parameters_give_one_plant_per_run():
 def test_bad_params_type():
     with pytest.raises(TypeError, match="params must be a BallBeamParams"):
         smclab.BallBeam(params=smclab.PendulumParams.from_table())
+
+
+def test_take_keeps_the_runs_asked_for_with_their_derived_parameters():
+    """Model.take / ParameterSet.take, which the simulator uses to drop stopped runs."""
+    p = smclab.BallBeamParams.from_table()
+    masses = np.array([0.5, 1.0, 2.0, 3.0]) * p.m
+    plant = smclab.BallBeam(p.replace(m=masses), full=True)
+    some = plant.take(np.array([3, 1]))
+    assert some.full and some.params.batch_size == 2
+    np.testing.assert_array_equal(some.params.m, masses[[3, 1]])
+    assert some.params.T1 == plant.params.T1                      # derived from unbatched ones
+    x = np.tile(np.array([[0.3], [0.1], [0.05], [0.2]]), 2)
+    np.testing.assert_array_equal(some.rhs(0.0, x, 0.5), plant.rhs(0.0, np.tile(x, 2), 0.5)[:, [3, 1]])
+    np.testing.assert_array_equal(some.normal_form.gamma(x), plant.normal_form.gamma(np.tile(x, 2))[[3, 1]])
+    L = p.L * np.array([1.0, 0.5])
+    short = smclab.BallBeam(p.replace(L=L)).take(np.array([1]))
+    assert short.in_domain(np.array([[0.3], [0], [0], [0]])).tolist() == [False]   # 0.3 m > L/2
+    nominal = smclab.BallBeam()
+    assert nominal.take(np.array([0, 0])) is nominal and nominal.params.take([0]) is nominal.params

@@ -3,6 +3,8 @@ the STA Lyapunov bound and the fast terminal closed forms, each checked against
 something computed independently (finite differences, scipy, the published
 matrices, the simulated trajectories)."""
 
+import copy
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -26,12 +28,15 @@ def _ring(n=12, radius=1.0):
 ], ids=["STA", "STA-4-gains", "SSTA-mu3", "SSTA-printed"])
 def test_runs_start_at_the_requested_points_and_leave_the_law_alone(law):
     s0, ds0 = np.array([1.0, -0.5, 0.0, 0.2]), np.array([0.0, 1.0, -1.5, 0.3])
-    before = dict(law.state)
+    before = copy.deepcopy(vars(law))
     runs = phase.simulate_plane(law, s0, ds0, 0.5, Ts=1e-3, disturbance=lambda t: 0.3 + 0.1 * t)
     np.testing.assert_allclose(runs.sigma[:, 0], s0, atol=1e-15)
     np.testing.assert_allclose(runs.dsigma[:, 0], ds0, atol=1e-12)
     assert runs.sigma.shape == runs.dsigma.shape == (4, 501)
-    assert law.state == before
+    after = vars(law)
+    assert after.keys() == before.keys() and after["initial"] == before["initial"]
+    for name in ("k", "c"):
+        np.testing.assert_array_equal(after[name], before[name])
 
 
 def test_sigma_dot_is_the_slope_of_sigma_between_samples():

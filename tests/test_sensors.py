@@ -16,9 +16,17 @@ RIG = scenario("rig")
 
 
 def run_sensor(sensor, t, x):
-    """Feed the columns of x (shape (n, n_t)) to the sensor at the times t; stack the outputs."""
-    sensor.reset(t[0], x[:, 0])
-    return np.stack([sensor(tk, x[:, k]) for k, tk in enumerate(t)], axis=-1)
+    """Feed x[..., k] (time last) to the sensor at the times t, carrying its state; stack the outputs."""
+    state = sensor.initial_state(t[0], x[..., 0])
+    out = []
+    for k, tk in enumerate(t):
+        y, state = sensor.measure(tk, state, x[..., k])
+        out.append(y)
+    return np.stack(out, axis=-1)
+
+
+def measure_once(sensor, x):
+    return sensor.measure(0.0, sensor.initial_state(0.0, x), x)[0]
 
 
 def sine_state(t, amplitude=0.05, omega=2.0, offset=0.2):
@@ -33,7 +41,7 @@ def sine_state(t, amplitude=0.05, omega=2.0, offset=0.2):
 def test_quantised_position_lies_on_the_rig_grid(rng):
     q = RIG["position_resolution"]
     x = np.vstack([rng.uniform(0, 0.4, 500), rng.normal(size=(3, 500))])
-    y = Quantizer(q)(0.0, x)
+    y = measure_once(Quantizer(q), x)
     grid = y[0] / q
     np.testing.assert_allclose(grid, np.round(grid), atol=1e-9)     # multiples of 1 mm
     assert np.max(np.abs(y[0] - x[0])) <= q / 2 + 1e-15           # error at most q/2
@@ -42,17 +50,17 @@ def test_quantised_position_lies_on_the_rig_grid(rng):
 
 
 def test_quantiser_of_several_components_and_single_state():
-    y = Quantizer([1e-3, 0.01], index=(0, 2))(0.0, np.array([0.12345, 1.0, 0.0567, 2.0]))
+    y = measure_once(Quantizer([1e-3, 0.01], index=(0, 2)), np.array([0.12345, 1.0, 0.0567, 2.0]))
     np.testing.assert_allclose(y, [0.123, 1.0, 0.06, 2.0])
 
 
 @pytest.mark.parametrize("make, message", [
     (lambda: Quantizer(0.0), "step = 0.0 must be positive"),
-    (lambda: Quantizer(np.nan), "must be positive and finite"),
+    (lambda: Quantizer(np.nan), "step = nan must be finite"),
     (lambda: Quantizer([1e-3, 1e-3], index=0), "one value per index"),
     (lambda: Quantizer(1e-3, index=-1), "indices >= 0"),
     (lambda: Quantizer(1e-3, index=(0, 0)), "repeats a state index"),
-    (lambda: BackwardDifference(0.0), "Ts = 0.0 must be a positive"),
+    (lambda: BackwardDifference(0.0), "Ts = 0.0 must be positive"),
     (lambda: BackwardDifference(1e-3, pairs=((0, 0),)), "distinct state indices"),
     (lambda: BackwardDifference(1e-3, initial="last"), "initial = 'last'"),
     (lambda: LevantDifferentiator(1e-3, L=-1.0), "L = -1.0 must be positive"),
@@ -78,7 +86,7 @@ def test_type_errors():
 
 def test_state_too_short_is_refused():
     with pytest.raises(ValueError, match="uses state index 3, but the state has only 2"):
-        BackwardDifference(1e-3)(0.0, np.zeros(2))
+        measure_once(BackwardDifference(1e-3), np.zeros(2))
 
 
 # -- backward difference --------------------------------------------------------------
@@ -123,10 +131,15 @@ def test_backward_difference_of_a_quantised_signal_spikes_by_q_over_Ts():
 
 def test_differentiator_refuses_a_wrong_sample_period():
     d = BackwardDifference(2e-3)
-    d.reset(0.0, np.zeros(4))
-    d(0.0, np.zeros(4))
+    _, state = d.measure(0.0, d.initial_state(0.0, np.zeros(4)), np.zeros(4))
     with pytest.raises(ValueError, match="built for Ts = 0.002 s"):
-        d(0.001, np.zeros(4))
+        d.measure(0.001, state, np.zeros(4))
+    # simulate refuses it before the first sample, naming the stage and both periods
+    law = smclab.FOSMC(c=(6, 11, 6), K=5)
+    with pytest.raises(ValueError, match=r"sensor .*: BackwardDifference: built for Ts = 0.002 s, "
+                                         r"but the controller samples every 0.001 s"):
+        smclab.simulate(smclab.BallBeam(), law, [0.3, 0, 0, 0], 1.0, Ts=1e-3,
+                        sensor=Quantizer(1e-3) >> d)
 
 
 # -- Levant's robust exact differentiator ---------------------------------------------
@@ -187,7 +200,7 @@ def test_chain_applies_stages_in_order():
     assert len(nested.stages) == 3
 
 
-def test_sensors_are_deterministic_and_reset():
+def test_sensors_are_deterministic_and_start_afresh():
     Ts = 1e-3
     t = np.arange(0, 0.5, Ts)
     x = sine_state(t)
@@ -204,9 +217,7 @@ def test_batches_of_runs_are_measured_run_by_run():
     Ts = 2e-3
     t = np.arange(0, 0.2, Ts)
     runs = np.stack([sine_state(t, A) for A in (0.01, 0.03)], axis=1)     # (4, 2, n_t)
-    sensor = rig_sensor("levant", Ts=Ts, resolution=1e-3)
-    sensor.reset(0.0, runs[..., 0])
-    batch = np.stack([sensor(tk, runs[..., k]) for k, tk in enumerate(t)], axis=-1)
+    batch = run_sensor(rig_sensor("levant", Ts=Ts, resolution=1e-3), t, runs)
     for i in range(2):
         single = run_sensor(rig_sensor("levant", Ts=Ts, resolution=1e-3), t, runs[:, i])
         np.testing.assert_allclose(batch[:, i], single, rtol=1e-12, atol=1e-15)
@@ -237,3 +248,18 @@ def test_simulate_feeds_the_controller_the_measured_state():
     assert res.xi[1, 0] == 0.0
     assert np.max(np.abs(res.xi[0] - res.x[0])) <= q / 2 + 1e-12
     assert np.max(np.abs(res.u)) <= 10.0
+
+
+def test_noise_a_run_receives_does_not_depend_on_which_runs_have_stopped():
+    """Each sample draws for the whole batch; after runs stop, the others get the same draws."""
+    sensor = GaussianNoise(1e-3, index=(0, 2), seed=4)
+    t = np.arange(0, 0.01, 1e-3)
+    x = np.zeros((4, 3, t.size))
+    full = run_sensor(sensor, t, x)
+    state = sensor.initial_state(0.0, x[..., 0])
+    y, state = sensor.measure(0.0, state, x[..., 0])
+    np.testing.assert_array_equal(y, full[..., 0])
+    state = {**state, "runs": state["runs"][[0, 2]]}           # what simulate does when run 1 stops
+    y, state = sensor.measure(1e-3, state, x[:, [0, 2], 1])
+    np.testing.assert_array_equal(y, full[:, [0, 2], 1])
+    assert np.all(full[[0, 2]] != 0) and np.all(full[[1, 3]] == 0)

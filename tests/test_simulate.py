@@ -74,7 +74,7 @@ def test_super_twisting_integral_state_compensates_the_disturbance():
     assert res.status.ok
     gamma = smclab.BallBeam().normal_form.gamma(res.x)
     last = res.t > 10
-    assert np.max(np.abs(res.states["omega"] + gamma * res.disturbance)[last]) <= 2 * k3 * Ts
+    assert np.max(np.abs(res.law_states["omega"] + gamma * res.disturbance)[last]) <= 2 * k3 * Ts
     assert res.disturbance.shape == res.t.shape
 
 
@@ -111,8 +111,8 @@ def test_zero_order_hold_loop_matches_solve_ivp(thesis_ball_beam):
     x = np.array(X0, dtype=float)
     traj = [x]
     for k in range(int(round(T / Ts))):
-        xi, phi, gamma = nf.evaluate(x)
-        u = (-law.k0 @ (xi - [R_D, 0, 0, 0]) - phi) / gamma
+        form = nf.evaluate(x)
+        u = (-law.k0 @ (form.xi - [R_D, 0, 0, 0]) - form.phi) / form.gamma
         sol = solve_ivp(lambda t, s: np.ravel(f(s, u)), (k * Ts, (k + 1) * Ts), x,
                         method="DOP853", rtol=1e-11, atol=1e-13)
         x = sol.y[:, -1]
@@ -127,8 +127,7 @@ def test_sampled_loop_converges_to_python_controls_continuous_loop():
     nf = plant.normal_form
 
     def closed_loop(t, x, u, params):
-        xi, phi, gamma = nf.evaluate(x)
-        return plant.rhs(t, x, law(t, xi, phi, gamma)[0])
+        return plant.rhs(t, x, law.evaluate(t, {}, nf.evaluate(x)).u)
 
     sys = control.nlsys(closed_loop, None, states=4, inputs=0, outputs=4)
     T = np.linspace(0, 3, 301)
@@ -148,7 +147,7 @@ def test_batch_equals_single_runs():
     x0 = np.array([[0.4, 0.3, 0.1], [0, 0.05, 0], [0, 0, 0.02], [0, 0, 0]])
     batch = smclab.simulate(smclab.BallBeam(), law, x0, 3.0)
     assert batch.x.shape == (4, 3, 3001) and batch.u.shape == (3, 3001)
-    assert batch.states["omega"].shape == (3, 3001)
+    assert batch.law_states["omega"].shape == (3, 3001)
     assert len(batch.status) == 3 and np.all(batch.ok)
     for i in range(3):
         single = smclab.simulate(smclab.BallBeam(), law, x0[:, i], 3.0)
@@ -195,13 +194,13 @@ def test_a_singular_canonical_form_stops_the_run():
     plant = smclab.BallBeam()
     # measure beta = pi/2 while the plant itself stays valid
     class StuckSensor:
-        def reset(self, t, x):
-            pass
+        def initial_state(self, t, x):
+            return {}
 
-        def __call__(self, t, x):
+        def measure(self, t, state, x):
             y = np.array(x, dtype=float)
             y[2] = np.pi / 2 if t >= 0.5 else y[2]
-            return y
+            return y, state
     res = smclab.simulate(plant, law, X0, 1.0, sensor=StuckSensor())
     assert res.status.code == "singular" and res.status.t == pytest.approx(0.5)
 
@@ -212,7 +211,7 @@ def test_bad_simulation_arguments():
         smclab.simulate(plant, law, [0.1, 0.2], 1.0)
     with pytest.raises(ValueError, match="t_final = 1.0005 s must be a whole number"):
         smclab.simulate(plant, law, X0, 1.0005, Ts=1e-3)
-    with pytest.raises(ValueError, match="Ts = 0 must be a positive number"):
+    with pytest.raises(ValueError, match="Ts = 0 must be positive"):
         smclab.simulate(plant, law, X0, 1.0, Ts=0)
     with pytest.raises(ValueError, match="ball on the beam violated: r = 0.5 m"):
         smclab.simulate(plant, law, [0.5, 0, 0, 0], 1.0)
@@ -274,3 +273,167 @@ def test_ismc_started_from_z0_zero_off_the_manifold_has_a_reaching_phase():
     assert reach > 0 and res.t[reach] == pytest.approx(sigma0 / 5, rel=0.1)   # |sigma'| = K
     with pytest.raises(ValueError, match=r"no internal state\(s\) \['w'\]; it has \['z'\]"):
         law.with_initial_state(w=1.0)
+
+
+# -- laws and sensors are descriptions: simulate owns their state -----------------------
+def _same(a, b):
+    """Deep, exact equality of attribute values (arrays bit for bit, NaN equal to NaN)."""
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(map(_same, a, b))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b, equal_nan=True)
+    if hasattr(a, "__dict__") and not isinstance(a, type):   # Reference, Sensor, ...
+        return type(a) is type(b) and _same(vars(a), vars(b))
+    return a == b
+
+
+def _arrays(res):
+    return [res.t, res.x, res.u, res.sigma, res.xi, res.disturbance, *res.law_states.values(),
+            [str(s) for s in (res.status if res.n_runs else [res.status])]]
+
+
+def test_one_law_and_sensor_serve_interleaved_simulations_and_stay_unchanged():
+    """A single run started from inside a batch (by its disturbance, at t = 0.5 s) gives what
+    fresh objects give, bit for bit, and so does the batch; law and sensor are unchanged."""
+    import copy
+
+    from smclab.sensors import GaussianNoise, LevantDifferentiator
+    plant = smclab.BallBeam()
+    law = smclab.ISMC.from_poles(c=C_ISMC, poles=[-1, -2, -3, -4], K=5, reference=R_D)
+    sensor = GaussianNoise(2e-4, index=(0, 2), seed=5) >> LevantDifferentiator(1e-3, 2.0)
+    before = copy.deepcopy((vars(law), vars(sensor)))
+    X0b = np.array([[0.4, 0.3, 0.39], [0, 0.05, 0.6], [0, 0, 0], [0, 0, 0]])   # run 2 rolls off
+    inner = {}
+
+    def delta(t, start_inner=True):
+        if start_inner and t == 0.5 and not inner:
+            inner["res"] = smclab.simulate(plant, law, X0, 1.0, sensor=sensor,
+                                           disturbance=lambda t: delta(t, False))
+        return 0.2 * np.sin(3 * t)
+
+    batch = smclab.simulate(plant, law, X0b, 2.0, sensor=sensor, disturbance=delta)
+    assert "res" in inner and not batch.status[2].ok and batch.status[0].ok
+    assert _same(before, (vars(law), vars(sensor)))
+
+    def fresh():
+        return (smclab.ISMC.from_poles(c=C_ISMC, poles=[-1, -2, -3, -4], K=5, reference=R_D),
+                GaussianNoise(2e-4, index=(0, 2), seed=5) >> LevantDifferentiator(1e-3, 2.0))
+    plain = lambda t: 0.2 * np.sin(3 * t)    # noqa: E731
+    law2, sensor2 = fresh()
+    alone = smclab.simulate(plant, law2, X0b, 2.0, sensor=sensor2, disturbance=plain)
+    law3, sensor3 = fresh()
+    single = smclab.simulate(plant, law3, X0, 1.0, sensor=sensor3, disturbance=plain)
+    assert all(_same(a, b) for a, b in zip(_arrays(batch), _arrays(alone)))
+    assert all(_same(a, b) for a, b in zip(_arrays(inner["res"]), _arrays(single)))
+
+
+def test_the_result_keeps_the_law_it_was_given():
+    law = gain_set("5.1", "STA", "simulation").make_law(reference=R_D)
+    res = smclab.simulate(smclab.BallBeam(), law, X0, 0.5)
+    assert res.law is law and not hasattr(law, "state")
+    assert set(res.law_states) == {"omega"} and res.law_states["omega"].shape == res.t.shape
+
+
+# -- decimated recording: energy and chattering index exact, or refused ---------------
+def test_record_every_10_gives_the_energy_and_chattering_of_every_sample():
+    law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=R_D)
+    x0 = np.array([[0.4, 0.3], [0, 0.05], [0, 0], [0, 0]])
+    full = smclab.simulate(smclab.BallBeam(), law, x0, 6.0)
+    kept = smclab.simulate(smclab.BallBeam(), law, x0, 6.0, record_every=10)
+    np.testing.assert_array_equal(kept.x, full.x[..., ::10])
+    assert full.u_energy is None and kept.u_energy.shape == kept.u.shape
+    for t_end in (None, 3.0):
+        np.testing.assert_allclose(metrics.energy(kept, t_end=t_end),
+                                   metrics.energy(full.t, full.u, t_end=t_end), rtol=1e-12)
+    for window in (None, 2.5):
+        chatter = metrics.chattering_index(full.t, full.u, window=window)
+        assert np.all(chatter > 1e3)                    # FOSMC switches: a sum worth checking
+        np.testing.assert_allclose(metrics.chattering_index(kept, window=window), chatter,
+                                   rtol=1e-12)
+    one, one_full = kept.run(1), full.run(1)
+    assert metrics.tracking_metrics(one)["energy"] == pytest.approx(
+        metrics.tracking_metrics(one_full)["energy"], rel=1e-12)
+    assert metrics.energy(full) == pytest.approx(metrics.energy(full.t, full.u), rel=0)
+
+
+def test_decimated_input_refused_where_every_sample_is_needed():
+    law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=R_D)
+    kept = smclab.simulate(smclab.BallBeam(), law, X0, 2.0, record_every=10)
+    for call in (lambda: metrics.energy(kept.t, kept.u),
+                 lambda: metrics.chattering_index(kept.t, kept.u),
+                 lambda: metrics.energy(kept.t[:50], kept.u[:50])):
+        with pytest.raises(ValueError, match=r"u was recorded every 10 samples .* pass the "
+                                             r"result itself"):
+            call()
+    with pytest.raises(ValueError, match=r"t_end = 1.0055 s puts the limit of the sum at "
+                                         r"t = 1.005 s, between the samples recorded every 10"):
+        metrics.energy(kept, t_end=1.0055)
+    assert metrics.energy(kept, t_end=1.0005) == metrics.energy(kept, t_end=1.0)
+    with pytest.raises(ValueError, match=r"window = 0.505 s .* between the samples"):
+        metrics.chattering_index(kept, window=0.505)
+    assert np.isfinite(metrics.chattering_index(kept, window=0.5))
+
+
+# -- stopped runs are dropped: what is left is what it would be alone -------------------
+def test_runs_left_after_others_stop_are_the_runs_simulated_alone():
+    """Per-run plant parameters and disturbances follow the runs when stopped ones are dropped."""
+    p = smclab.BallBeamParams.from_table()
+    masses = p.m * np.array([0.5, 1.0, 1.5, 2.0])
+    plant = smclab.BallBeam(p.replace(m=masses))
+    law = smclab.ISMC.from_poles(c=C_ISMC, poles=[-1, -2, -3, -4], K=5, reference=R_D)
+    x0 = np.array([[0.39, 0.4, 0.3, 0.39], [0.6, 0, 0.05, 0.6], [0, 0, 0, 0], [0, 0, 0, 0]])
+    offsets = np.array([0.1, 0.2, -0.1, 0.3])
+    res = smclab.simulate(plant, law, x0, 3.0, disturbance=lambda t: offsets * np.sin(t))
+    assert [s.code for s in res.status] == ["left domain", "ok", "ok", "left domain"]
+    for i in (1, 2):
+        alone = smclab.simulate(smclab.BallBeam(p.replace(m=float(masses[i]))), law, x0[:, i], 3.0,
+                                disturbance=lambda t, o=offsets[i]: o * np.sin(t))
+        np.testing.assert_allclose(res.x[:, i], alone.x, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(res.law_states["z"][i], alone.law_states["z"], rtol=1e-9,
+                                   atol=1e-12)
+    for i in (0, 3):
+        k = int(round(res.status[i].t / res.Ts))
+        assert np.all(np.isfinite(res.x[:, i, :k])) and np.all(np.isnan(res.x[:, i, k:]))
+        assert np.all(np.isnan(res.disturbance[i, k:])) and np.all(np.isnan(res.u[i, k:]))
+
+
+def test_a_singular_run_in_a_batch_is_stopped_at_its_sample():
+    """The sample where the controller cannot act is NaN but the law's state there is not."""
+    law = gain_set("5.1", "STA", "simulation").make_law(reference=R_D)
+
+    class StuckOnRun1:
+        def initial_state(self, t, x):
+            return {"runs": np.arange(np.shape(x)[1])}
+
+        def measure(self, t, state, x):
+            y = np.array(x, dtype=float)
+            y[2, state["runs"] == 1] = np.pi / 2 if t >= 0.5 else y[2, state["runs"] == 1]
+            return y, state
+    x0 = np.tile(np.c_[X0], 3)
+    res = smclab.simulate(smclab.BallBeam(), law, x0, 1.0, sensor=StuckOnRun1())
+    assert [s.code for s in res.status] == ["ok", "singular", "ok"]
+    k = int(round(0.5 / res.Ts))
+    assert np.all(np.isnan(res.u[1, k:])) and np.all(np.isfinite(res.u[1, :k]))
+    assert np.isfinite(res.law_states["omega"][1, k]) and np.isnan(res.law_states["omega"][1, k + 1])
+    np.testing.assert_array_equal(res.x[:, 0], res.x[:, 2])
+
+
+# -- python-control's names -----------------------------------------------------------
+def test_result_names_mean_what_they_mean_in_python_control():
+    law = gain_set("5.1", "STA", "simulation").make_law(reference=R_D)
+    res = smclab.simulate(smclab.BallBeam(), law, X0, 0.2)
+    tr = res.to_timeresponse()
+    assert res.time is res.t and res.states is res.x and res.inputs is res.u
+    np.testing.assert_array_equal(res.outputs, res.x[0])
+    np.testing.assert_array_equal(tr.states, res.states)
+    np.testing.assert_array_equal(tr.time, res.time)
+    np.testing.assert_array_equal(tr.inputs[0], res.inputs)          # one input, squeezed here
+
+
+def test_controller_model_is_type_checked():
+    law = smclab.FOSMC(c=(6, 11, 6), K=5)
+    with pytest.raises(TypeError, match="controller_model must be an smclab Model or "
+                                        "CascadeModel, got str"):
+        smclab.simulate(smclab.BallBeam(), law, X0, 1.0, controller_model="BallBeam")

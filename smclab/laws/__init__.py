@@ -1,6 +1,6 @@
 """Sliding-mode control laws, one file per family, all on the canonical form (5.3)."""
 
-from .base import Law, SurfaceLaw
+from .base import Law, LawOutput, SurfaceLaw
 from .cascade import CascadeForm, CascadeISMC, CascadeModel
 from .fosmc import FOSMC
 from .ftsmc import FTSMC
@@ -8,5 +8,6 @@ from .ismc import ISMC
 from .linear import PolePlacement, chain_of_integrators, place_gains
 from .super_twisting import SmoothSuperTwisting, SuperTwisting
 
-__all__ = ["Law", "SurfaceLaw", "CascadeForm", "CascadeISMC", "CascadeModel", "FOSMC", "SuperTwisting", "SmoothSuperTwisting", "ISMC", "FTSMC",
+__all__ = ["Law", "LawOutput", "SurfaceLaw", "CascadeForm", "CascadeISMC", "CascadeModel",
+           "FOSMC", "SuperTwisting", "SmoothSuperTwisting", "ISMC", "FTSMC",
            "PolePlacement", "chain_of_integrators", "place_gains"]

@@ -5,69 +5,46 @@ Every law acts on the canonical form (5.3) of a plant of relative degree n,
     xi_1' = xi_2, ..., xi_n' = phi(x) + gamma(x) (rho + Delta),
 
 through the tracking errors ``e_i = xi_i - r_d^(i-1)`` and knows nothing else
-about the plant. A law is called at the controller's sample instants with
-``(t, xi, phi, gamma)`` and returns the input, the sliding variable and the
-derivatives of its internal states, which :meth:`Law.step` integrates over
-one sample period (forward Euler, as a digital controller does).
+about the plant. A law is a description, not a running controller: it says
+how its internal states (ISMC's z, STA's omega, ...) start, from the first
+measurement (:meth:`Law.initial_state`), and maps the internal states and the
+canonical form at a sample to the input, the sliding variable and the rates
+of the internal states (:meth:`Law.evaluate`). :func:`smclab.simulate` owns
+the internal states and advances them over each sample period by forward
+Euler, as a digital controller does; one law object can serve any number of
+simulations, one after the other or interleaved.
 """
 
 from __future__ import annotations
 
 import copy
 import numbers
+from typing import NamedTuple
 
 import numpy as np
 
+from .. import validation
 from ..reference import as_reference
 
-__all__ = ["Law", "SurfaceLaw", "check_gains", "check_scalar", "hurwitz_roots"]
+__all__ = ["Law", "LawOutput", "SurfaceLaw", "hurwitz_roots"]
 
 
-def check_gains(law, name, values, *, length=None, rule="positive"):
-    """Validate a gain (or tuple of gains) and return it as a float array.
+class LawOutput(NamedTuple):
+    """What a law gives at one sample.
 
-    Parameters
+    Attributes
     ----------
-    law : str
-        Law name for the message.
-    name : str
-        Gain name for the message, e.g. ``"c"``.
-    values : float or sequence of float
-    length : int, optional
-        Required number of entries.
-    rule : {"positive", "nonnegative", "finite"}
-
-    Raises
-    ------
-    ValueError
-        Naming the law, the gain, the value and the rule broken.
+    u : ndarray
+        The input, one per run (scalar or shape ``(N,)``).
+    sigma : ndarray
+        The sliding variable, same shape.
+    rates : dict of str -> ndarray
+        Time derivatives of the internal states, keyed like the state.
     """
-    try:
-        arr = np.atleast_1d(np.asarray(values, dtype=float))
-    except (TypeError, ValueError):
-        raise TypeError(f"{law}: {name} = {values!r} must be a number or a sequence of "
-                        "numbers") from None
-    if arr.ndim != 1:
-        raise ValueError(f"{law}: {name} = {values!r} must be a number or a 1-D sequence")
-    if length is not None and arr.size != length:
-        shown = tuple(values) if np.ndim(values) else values
-        raise ValueError(f"{law}: {name} = {shown!r} must have "
-                         f"{length} entries, has {arr.size}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{law}: {name} = {values!r} must be finite")
-    broken = {"positive": (arr <= 0, "must be positive"),
-              "nonnegative": (arr < 0, "must be >= 0")}.get(rule)
-    if broken is not None and np.any(broken[0]):
-        i = int(np.argmax(broken[0]))
-        where = f"{name}[{i}] = {arr[i]:g} {broken[1]} ({name} = {_fmt(arr)})" \
-            if arr.size > 1 else f"{name} = {arr[0]:g} {broken[1]}"
-        raise ValueError(f"{law}: {where}")
-    return arr
 
-
-def check_scalar(law, name, value, rule="positive"):
-    """One gain as a float, validated like :func:`check_gains` (``length=1``)."""
-    return float(check_gains(law, name, value, length=1, rule=rule)[0])
+    u: np.ndarray
+    sigma: np.ndarray
+    rates: dict
 
 
 def hurwitz_roots(coeffs):
@@ -96,10 +73,6 @@ def poly_string(coeffs, var="s"):
     return " + ".join(terms).replace("+ -", "- ")
 
 
-def _fmt(arr):
-    return "(" + ", ".join(f"{v:g}" for v in arr) + ")"
-
-
 class Law:
     """Base class of the control laws.
 
@@ -117,10 +90,12 @@ class Law:
     name = "law"
     state_names: tuple = ()
 
+    #: Names of the pieces of :attr:`CanonicalForm.extras` the law needs.
+    needs_extras: tuple = ()
+
     def __init__(self, reference=0.0, strict=True):
         self.reference = as_reference(reference)
         self.strict = bool(strict)
-        self.state = {}
         self.initial = {}      # internal states' starting values chosen by the user
 
     # -- to be provided by each law ----------------------------------------------
@@ -133,12 +108,13 @@ class Law:
         """Characteristic polynomial (highest power first) of the nominal closed loop."""
         raise NotImplementedError
 
-    def initial_state(self, e):
-        """Internal states at the first sample, from the tracking errors ``e``."""
+    def _initial_state(self, e, form):
+        """The law's own choice of internal states from the first errors ``e``."""
         return {}
 
-    def evaluate(self, e, phi, gamma, r_n):
-        """``(u, sigma, state derivatives)`` from errors and canonical-form terms."""
+    def _evaluate(self, e, r_n, state, form):
+        """:class:`LawOutput` from the errors, the feed-forward ``r_d^(n)``, the
+        internal states and the canonical form."""
         raise NotImplementedError
 
     def gains(self) -> dict:
@@ -165,13 +141,25 @@ class Law:
                 "(not Hurwitz). Pass strict=False to simulate it anyway.")
 
     def check_model(self, normal_form):
-        """Raise if the plant's relative degree is not the one the gains are for."""
+        """Raise if the controller's canonical form is not the one the law is written for.
+
+        The relative degree must be the law's :attr:`order` (ValueError) and the
+        form must supply every piece the law :attr:`needs_extras` (TypeError).
+        """
         r = normal_form.relative_degree
         if r != self.order:
             raise ValueError(
                 f"{self.name} with these gains is written for relative degree "
                 f"{self.order}, but the output of {type(normal_form.model).__name__} has "
                 f"relative degree {r}")
+        self._check_extras(getattr(normal_form, "extras_names", ()))
+
+    def _check_extras(self, names):
+        missing = [k for k in self.needs_extras if k not in names]
+        if missing:
+            raise TypeError(f"{self.name} needs the canonical form's {missing}, which this "
+                            "form does not supply: simulate with "
+                            "controller_model=CascadeModel(plant)")
 
     def errors(self, t, xi):
         """Tracking errors ``e_i = xi_i - r_d^(i-1)`` and the feed-forward ``r_d^(n)``."""
@@ -180,14 +168,48 @@ class Law:
         ref = np.asarray(r[:n], dtype=float).reshape((n,) + (1,) * (np.ndim(xi) - 1))
         return xi - ref, r[n]
 
-    def reset(self, t, xi):
-        """Initialise the internal states from the first sample of ``xi``."""
-        e, _ = self.errors(t, xi)
+    def initial_state(self, t, form):
+        """The internal states at the first sample.
+
+        Parameters
+        ----------
+        t : float
+            Time of the first sample.
+        form : CanonicalForm
+            The canonical form at the first measurement.
+
+        Returns
+        -------
+        dict of str -> ndarray
+            One entry per name of :attr:`state_names`, one value per run: the
+            law's own choice (e.g. ISMC's ``z(0) = -sigma0``), replaced where
+            :meth:`with_initial_state` set a value.
+        """
+        e, _ = self.errors(t, form.xi)
         runs = np.shape(e)[1:]
-        state = self.initial_state(e)
+        state = self._initial_state(e, form)
         state.update({k: np.asarray(v, dtype=float) + np.zeros(runs)
                       for k, v in self.initial.items()})
-        self.state = {k: np.array(v, dtype=float) for k, v in state.items()}
+        return {k: np.array(v, dtype=float) for k, v in state.items()}
+
+    def evaluate(self, t, state, form):
+        """Input, sliding variable and internal-state rates at one sample.
+
+        Parameters
+        ----------
+        t : float
+            Sample time (for the reference).
+        state : dict of str -> ndarray
+            The internal states at ``t`` (see :meth:`initial_state`); not modified.
+        form : CanonicalForm
+            The canonical form at the measurement of ``t``.
+
+        Returns
+        -------
+        LawOutput
+        """
+        e, r_n = self.errors(t, form.xi)
+        return self._evaluate(e, r_n, state, form)
 
     def with_initial_state(self, **states):
         """A copy of the law whose internal states start at the given values.
@@ -210,24 +232,10 @@ class Law:
             raise ValueError(f"{self.name}: no internal state(s) {unknown}; it has "
                              f"{list(self.state_names)}")
         for k, v in states.items():
-            if not np.all(np.isfinite(np.asarray(v, dtype=float))):
-                raise ValueError(f"{self.name}: initial {k} = {v!r} must be finite")
+            validation.finite(self.name, f"initial {k}", v)
         new = copy.copy(self)
-        new.state = {}
         new.initial = {**self.initial, **states}
         return new
-
-    def __call__(self, t, xi, phi, gamma):
-        """``(u, sigma, derivatives of the internal states)`` at one sample."""
-        e, r_n = self.errors(t, xi)
-        return self.evaluate(e, phi, gamma, r_n)
-
-    def step(self, t, xi, phi, gamma, Ts):
-        """Output at ``t`` and internal states advanced to ``t + Ts``."""
-        u, sigma, rates = self(t, xi, phi, gamma)
-        for k, rate in rates.items():
-            self.state[k] = self.state[k] + Ts * rate
-        return u, sigma
 
     def __repr__(self):
         gains = ", ".join(f"{k}={_repr_gain(v)}" for k, v in self.gains().items())
@@ -246,7 +254,7 @@ class SurfaceLaw(Law):
 
     def __init__(self, c, reference=0.0, strict=True):
         super().__init__(reference, strict)
-        self.c = check_gains(self.name, "c", c, rule="positive" if strict else "finite")
+        self.c = validation.array(self.name, "c", c, rule="positive" if strict else "finite")
         self._check_hurwitz(f"c = {tuple(self.c.tolist())}")
 
     @property
@@ -260,4 +268,4 @@ class SurfaceLaw(Law):
 def _repr_gain(v):
     if isinstance(v, numbers.Number):
         return f"{v:g}"
-    return _fmt(np.atleast_1d(v))
+    return "(" + ", ".join(f"{x:g}" for x in np.atleast_1d(v)) + ")"

@@ -55,46 +55,62 @@ Usage::
     c = gain_set("4.3").law_arguments()["c"]
     law = CascadeISMC(c=c, k0=place_gains([-1, -1.5, -2, -2.5]), K=5, reference=0.22)
     res = smclab.simulate(plant, law, x0, 10.0, controller_model=CascadeModel(plant))
+
+The derivation takes sympy about 1.6 s; it is done once per process for each
+set of equations (:attr:`Model.equations <smclab.models.base.Model.equations>`),
+so later ``CascadeModel`` objects of the same plant, whatever its parameters, are
+built at once.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cached_property
+from types import MappingProxyType
 
 import numpy as np
 import sympy as sp
 
-from ..normal_form import lie_derivative
+from ..normal_form import CanonicalForm, CanonicalModel, lie_derivative
 from .ismc import ISMC
 
-__all__ = ["CascadeForm", "CascadeModel", "CascadeTerms", "CascadeISMC"]
+__all__ = ["CascadeForm", "CascadeModel", "CascadeISMC"]
+
+_DERIVATIONS = {}   # Model.equations -> the Case-1 derivation of those equations
+
+#: What :meth:`CascadeForm.evaluate` puts in :attr:`CanonicalForm.extras`.
+EXTRAS = ("f1_x3", "f2", "b", "F_rest")
 
 
-@dataclass(frozen=True)
-class CascadeTerms:
-    """The pieces of ``e4' = F + a rho`` at some state(s), for laws that need them apart.
-
-    Attributes
-    ----------
-    F : ndarray
-        Drift of ``e4``, ``L_f e4``.
-    a : ndarray
-        Input gain of ``e4``, ``(df1/dx3) b``.
-    f1_x3 : ndarray
-        ``df1/dx3``.
-    f2, b : ndarray
-        The last row of (4.7).
-    F_rest : ndarray
-        ``F - (df1/dx3) f2``: what (4.19) leaves uncompensated.
-    """
-
-    F: np.ndarray
-    a: np.ndarray
-    f1_x3: np.ndarray
-    f2: np.ndarray
-    b: np.ndarray
-    F_rest: np.ndarray
+def _derive(model):
+    """The coordinates (4.14), ``F``, ``a`` and the pieces of ``F``, checked against (4.7)."""
+    sym = model.symbolic
+    x, f, g = sym.x, sym.f, sym.g
+    name = type(model).__name__
+    if len(x) != 4:
+        raise ValueError(f"CascadeForm: {name} has {len(x)} states; (4.7) has 4")
+    x1, x2, x3, x4 = x
+    checks = [(f[0] - x2, "x1' = x2"), (f[2] - x4, "x3' = x4"), (g[0], "x1' free of rho"),
+              (g[1], "x2' free of rho"), (g[2], "x3' free of rho")]
+    for expr, what in checks:
+        if sp.simplify(expr) != 0:
+            raise ValueError(f"CascadeForm: {name} is not in the cascaded form (4.7): "
+                             f"needs {what}")
+    f1, f2, b = f[1], f[3], g[3]
+    if sp.simplify(sp.diff(f1, x4)) != 0:
+        raise ValueError(f"CascadeForm: f1 of {name} depends on x4, so e4 of (4.14) "
+                         "would not be the third derivative of x1")
+    f1_x3 = sp.diff(f1, x3)
+    if sp.simplify(f1_x3) == 0:
+        raise ValueError(f"CascadeForm: df1/dx3 = 0 for {name} (Assumption 4.3 fails)")
+    e4 = sp.diff(f1, x1) * x2 + sp.diff(f1, x2) * f1 + f1_x3 * x4
+    F = sp.simplify(lie_derivative(e4, f, x))
+    d = {"f1": f1, "f2": f2, "b": b, "e": [x1, x2, f1, e4], "f1_x3": f1_x3, "F": F,
+         "a": sp.simplify(lie_derivative(e4, g, x)), "F_rest": sp.simplify(F - f1_x3 * f2)}
+    exprs = [*d["e"], d["F"], d["a"], f1_x3, f2, b, d["F_rest"]]
+    free = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(x)
+    d["params"] = tuple(sorted(free, key=lambda s: s.name))
+    d["fn"] = sp.lambdify((x, d["params"]), exprs, modules="numpy", cse=True)
+    return d
 
 
 class CascadeForm:
@@ -106,19 +122,18 @@ class CascadeForm:
         A four-state plant whose vector field is ``(x2, f1(x), x4, f2(x) +
         b(x) rho)`` with ``f1`` independent of ``x4`` and ``df1/dx3`` not
         identically zero (Assumption 4.3). Its symbolic form is used.
-    terms : bool, default False
-        What :meth:`evaluate` returns in its second slot: ``F`` (for
-        :class:`CascadeISMC`), or a :class:`CascadeTerms` (for laws, such as
-        the printed variant, that need the pieces of ``F``).
 
     Attributes
     ----------
     relative_degree : int
         4, the length of ``e``.
+    extras_names : tuple of str
+        ``("f1_x3", "f2", "b", "F_rest")``, the pieces of ``F`` that
+        :meth:`evaluate` supplies besides ``(e, F, a)``.
     f1, f2, b : sympy.Expr
     e_expr : list of sympy.Expr
         ``e1..e4`` of (4.14).
-    F_expr, a_expr, F_rest_expr : sympy.Expr
+    F_expr, a_expr, F_rest_expr, f1_x3_expr : sympy.Expr
 
     Raises
     ------
@@ -127,40 +142,19 @@ class CascadeForm:
     """
 
     relative_degree = 4
+    extras_names = EXTRAS
 
-    def __init__(self, model, terms=False):
+    def __init__(self, model):
         self.model = model
-        self.terms = bool(terms)
-        sym = model.symbolic
-        x, f, g = sym.x, sym.f, sym.g
-        name = type(model).__name__
-        if len(x) != 4:
-            raise ValueError(f"CascadeForm: {name} has {len(x)} states; (4.7) has 4")
-        x1, x2, x3, x4 = x
-        checks = [(f[0] - x2, "x1' = x2"), (f[2] - x4, "x3' = x4"), (g[0], "x1' free of rho"),
-                  (g[1], "x2' free of rho"), (g[2], "x3' free of rho")]
-        for expr, what in checks:
-            if sp.simplify(expr) != 0:
-                raise ValueError(f"CascadeForm: {name} is not in the cascaded form (4.7): "
-                                 f"needs {what}")
-        self.f1, self.f2, self.b = f[1], f[3], g[3]
-        if sp.simplify(sp.diff(self.f1, x4)) != 0:
-            raise ValueError(f"CascadeForm: f1 of {name} depends on x4, so e4 of (4.14) "
-                             "would not be the third derivative of x1")
-        f1_x3 = sp.diff(self.f1, x3)
-        if sp.simplify(f1_x3) == 0:
-            raise ValueError(f"CascadeForm: df1/dx3 = 0 for {name} (Assumption 4.3 fails)")
-        e4 = (sp.diff(self.f1, x1) * x2 + sp.diff(self.f1, x2) * self.f1 + f1_x3 * x4)
-        self.e_expr = [x1, x2, self.f1, e4]
-        self.f1_x3_expr = f1_x3
-        self.F_expr = sp.simplify(lie_derivative(e4, f, x))
-        self.a_expr = sp.simplify(lie_derivative(e4, g, x))
-        self.F_rest_expr = sp.simplify(self.F_expr - f1_x3 * self.f2)
-        exprs = [*self.e_expr, self.F_expr, self.a_expr, f1_x3, self.f2, self.b,
-                 self.F_rest_expr]
-        free = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(x)
-        self.param_symbols = tuple(sorted(free, key=lambda s: s.name))
-        self._fn = sp.lambdify((x, self.param_symbols), exprs, modules="numpy", cse=True)
+        key = model.equations
+        if key not in _DERIVATIONS:
+            _DERIVATIONS[key] = _derive(model)
+        d = _DERIVATIONS[key]
+        self.f1, self.f2, self.b, self.e_expr = d["f1"], d["f2"], d["b"], d["e"]
+        self.f1_x3_expr, self.F_expr, self.a_expr = d["f1_x3"], d["F"], d["a"]
+        self.F_rest_expr = d["F_rest"]
+        self.param_symbols = d["params"]
+        self._fn = d["fn"]
 
     @cached_property
     def _param_values(self):
@@ -175,17 +169,23 @@ class CascadeForm:
         return np.array(vals[:4]), vals[4:]
 
     def evaluate(self, x):
-        """``(e, F, a)`` at state(s) ``x`` (or ``(e, CascadeTerms, a)`` with ``terms=True``).
+        """The form at state(s) ``x``: ``CanonicalForm(e, F, a, extras)``.
+
+        ``e4' = F + a rho``; ``extras`` holds ``f1_x3`` (``df1/dx3``), ``f2``
+        and ``b`` (the last row of (4.7)) and ``F_rest = F - (df1/dx3) f2``,
+        what (4.19) leaves uncompensated.
 
         Parameters
         ----------
         x : array_like
             Shape ``(4,)`` or ``(4, N)``.
+
+        Returns
+        -------
+        CanonicalForm
         """
-        e, (F, a, f1_x3, f2, b, F_rest) = self._values(x)
-        if self.terms:
-            return e, CascadeTerms(F=F, a=a, f1_x3=f1_x3, f2=f2, b=b, F_rest=F_rest), a
-        return e, F, a
+        e, (F, a, *pieces) = self._values(x)
+        return CanonicalForm(e, F, a, MappingProxyType(dict(zip(EXTRAS, pieces))))
 
     def e(self, x):
         """The coordinates (4.14) at state(s) ``x``."""
@@ -195,28 +195,32 @@ class CascadeForm:
         return f"CascadeForm({type(self.model).__name__})"
 
 
-class CascadeModel:
+class CascadeModel(CanonicalModel):
     """A plant seen through its Case-1 coordinates, to pass as ``controller_model``.
 
     :func:`smclab.simulate` evaluates ``controller_model.normal_form`` at
     every sample; here that is the :class:`CascadeForm` of the plant, so a
-    law receives ``(e, F, a)`` of (4.14) instead of ``(xi, phi, gamma)``.
+    law receives ``e`` of (4.14) as ``xi``, ``F`` as ``phi`` and ``a`` as
+    ``gamma``, and the pieces of ``F`` in ``extras``.
 
     Parameters
     ----------
     model : Model
         The controller's model of the plant (nominal parameters).
-    terms : bool, default False
-        See :class:`CascadeForm`.
     """
 
-    def __init__(self, model, terms=False):
+    def __init__(self, model):
         self.model = model
-        self.normal_form = CascadeForm(model, terms=terms)
+        self.normal_form = CascadeForm(model)
 
     @property
     def params(self):
         return self.model.params
+
+    def take(self, index):
+        """The form of runs ``index`` of a batch (see :meth:`Model.take`)."""
+        model = self.model.take(index)
+        return self if model is self.model else CascadeModel(model)
 
     def __repr__(self):
         return f"CascadeModel({self.model!r})"
@@ -247,12 +251,11 @@ class CascadeISMC(ISMC):
 
     Notes
     -----
-    The thesis' (4.18)-(4.20) is :class:`smclab.laws.printed.PrintedCascadeISMC`;
-    the module docstring lists the differences.
+    On the Case-1 form, whose ``(e, F, a)`` take the places of ``(xi, phi,
+    gamma)``, this is :class:`~smclab.laws.ismc.ISMC`'s law term by term;
+    the class exists to name it. The thesis' (4.18)-(4.20) is
+    :class:`smclab.laws.printed.PrintedCascadeISMC`; the module docstring
+    lists the differences.
     """
 
     name = "ISMC case 1"
-
-    def evaluate(self, e, phi, gamma, r_n):
-        F = phi.F if isinstance(phi, CascadeTerms) else phi
-        return super().evaluate(e, F, gamma, r_n)

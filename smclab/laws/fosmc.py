@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import SurfaceLaw, check_scalar
+from .. import validation
+from .base import LawOutput, SurfaceLaw
 from .common import surface
 
 __all__ = ["FOSMC"]
@@ -42,12 +43,12 @@ class FOSMC(SurfaceLaw):
 
     def __init__(self, c, K, reference=0.0, strict=True):
         super().__init__(c, reference, strict)
-        self.K = check_scalar(self.name, "K", K)
+        self.K = validation.scalar(self.name, "K", K)
 
     def gains(self):
         return {"c": self.c, "K": self.K}
 
-    def evaluate(self, e, phi, gamma, r_n):
+    def _evaluate(self, e, r_n, state, form):
         sigma, known = surface(self.c, e)
-        u = (-known - phi + r_n - self.K * np.sign(sigma)) / gamma
-        return u, sigma, {}
+        u = (-known - form.phi + r_n - self.K * np.sign(sigma)) / form.gamma
+        return LawOutput(u, sigma, {})

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
-from .base import SurfaceLaw, check_scalar
+from .. import validation
+from .base import LawOutput, SurfaceLaw
 from .common import surface
 
 __all__ = ["FTSMC"]
@@ -56,48 +55,24 @@ class FTSMC(SurfaceLaw):
 
     def __init__(self, c, alpha, beta, p, q, K, reference=0.0, strict=True, s_floor=1e-6):
         super().__init__(c, reference, strict)
-        self.alpha = check_scalar(self.name, "alpha", alpha)
-        self.beta = check_scalar(self.name, "beta", beta)
-        self.K = check_scalar(self.name, "K", K)
-        self.p, self.q = check_exponent(self.name, p, q)
-        self.s_floor = check_scalar(self.name, "s_floor", s_floor)
+        self.alpha = validation.scalar(self.name, "alpha", alpha)
+        self.beta = validation.scalar(self.name, "beta", beta)
+        self.K = validation.scalar(self.name, "K", K)
+        self.p, self.q = validation.odd_exponents(self.name, p, q)
+        self.s_floor = validation.scalar(self.name, "s_floor", s_floor)
 
     def gains(self):
         return {"c": self.c, "alpha": self.alpha, "beta": self.beta, "p": self.p,
                 "q": self.q, "K": self.K}
 
-    def evaluate(self, e, phi, gamma, r_n):
+    def _evaluate(self, e, r_n, state, form):
         S = surface(self.c, e[:-1])[0]
         S_dot, known = surface(self.c, e[1:])    # known = c_1 e_3 + ... + c_(n-2) e_n
         ratio = self.p / self.q
         mag = np.abs(S)
         sigma = S_dot + self.alpha * S + self.beta * np.sign(S) * mag ** ratio
         terminal = self.beta * ratio * np.maximum(mag, self.s_floor) ** (ratio - 1) * S_dot
-        u = (-phi + r_n - known - self.alpha * S_dot - terminal
-             - self.K * np.sign(sigma)) / gamma
-        return u, sigma, {}
+        u = (-form.phi + r_n - known - self.alpha * S_dot - terminal
+             - self.K * np.sign(sigma)) / form.gamma
+        return LawOutput(u, sigma, {})
 
-
-def check_exponent(where, p, q):
-    """``(p, q)`` as ints if both are odd positive integers with ``p < q``.
-
-    The fast terminal term ``S^(p/q)`` needs them so (3.38): odd, so the power
-    of a negative ``S`` is real; ``p < q``, so it is steeper than linear near 0.
-    ``5.0`` is accepted as ``5``.
-
-    Raises
-    ------
-    ValueError
-        Naming ``where``, the offending value and the rule.
-    """
-    out = []
-    for name, value in (("p", p), ("q", q)):
-        whole = isinstance(value, numbers.Real) and float(value).is_integer()
-        if not whole or value <= 0 or int(value) % 2 == 0:
-            raise ValueError(f"{where}: {name} = {value!r} must be an odd positive integer "
-                             "(p, q odd positive integers with p < q)")
-        out.append(int(value))
-    if out[0] >= out[1]:
-        raise ValueError(f"{where}: p = {out[0]} must be smaller than q = {out[1]} "
-                         "(p, q odd positive integers with p < q)")
-    return tuple(out)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import check_gains, check_scalar
+from .. import validation
+from .base import LawOutput
 from .common import surface
 from .linear import PolePlacement, place_gains
 
@@ -51,8 +52,8 @@ class ISMC(PolePlacement):
 
     def __init__(self, c, k0, K, reference=0.0, strict=True):
         super().__init__(k0, reference, strict)
-        self.c = check_gains(self.name, "c", c, length=self.order - 1, rule="finite")
-        self.K = check_scalar(self.name, "K", K)
+        self.c = validation.array(self.name, "c", c, length=self.order - 1, rule="finite")
+        self.K = validation.scalar(self.name, "K", K)
 
     @classmethod
     def from_poles(cls, c, poles, K, reference=0.0, method="place"):
@@ -62,12 +63,13 @@ class ISMC(PolePlacement):
     def gains(self):
         return {"c": self.c, "k0": self.k0, "K": self.K}
 
-    def initial_state(self, e):
+    def _initial_state(self, e, form):
         return {"z": -surface(self.c, e)[0]}
 
-    def evaluate(self, e, phi, gamma, r_n):
+    def _evaluate(self, e, r_n, state, form):
         sigma0, known = surface(self.c, e)
         rho0 = -self.k0 @ e
-        sigma = sigma0 + self.state["z"]
-        u = rho0 + (-phi - (gamma - 1) * rho0 + r_n - self.K * np.sign(sigma)) / gamma
-        return u, sigma, {"z": -(known + rho0)}
+        sigma = sigma0 + state["z"]
+        gamma = form.gamma
+        u = rho0 + (-form.phi - (gamma - 1) * rho0 + r_n - self.K * np.sign(sigma)) / gamma
+        return LawOutput(u, sigma, {"z": -(known + rho0)})

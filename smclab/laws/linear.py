@@ -9,15 +9,15 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from .base import Law, check_gains
+from .. import validation
+from .base import Law, LawOutput
 
 __all__ = ["chain_of_integrators", "place_gains", "PolePlacement"]
 
 
 def chain_of_integrators(n):
     """The chain (4.26) as a :class:`control.StateSpace` with output ``xi_1``."""
-    if not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"chain_of_integrators: n = {n!r} must be an integer >= 1")
+    validation.count("chain_of_integrators", "n", n)
     A = np.eye(n, k=1)
     B = np.zeros((n, 1))
     B[-1, 0] = 1.0
@@ -43,6 +43,7 @@ def place_gains(poles, method="place"):
     ndarray, shape (n,)
         ``k_i`` multiplies ``xi_i`` in ``rho_0 = -k1 xi1 - ... - kn xin``.
     """
+    validation.one_of("place_gains", "method", method, ("place", "acker"))
     poles = np.atleast_1d(np.asarray(poles, dtype=complex))
     if poles.ndim != 1 or poles.size == 0:
         raise ValueError(f"place_gains: poles = {poles!r} must be a non-empty 1-D sequence")
@@ -60,10 +61,8 @@ def place_gains(poles, method="place"):
                              "control.place allows each pole once for a single input, "
                              "use method='acker'")
         K = control.place(sys.A, sys.B, poles)
-    elif method == "acker":
-        K = control.acker(sys.A, sys.B, poles)
     else:
-        raise ValueError(f"place_gains: method = {method!r} must be 'place' or 'acker'")
+        K = control.acker(sys.A, sys.B, poles)
     # control 0.10.2: acker returns 1-D, place 2-D; one shape for callers.
     return np.real_if_close(np.asarray(K, dtype=complex)).astype(float).reshape(-1)
 
@@ -85,7 +84,7 @@ class PolePlacement(Law):
 
     def __init__(self, k0, reference=0.0, strict=True):
         super().__init__(reference, strict)
-        self.k0 = check_gains(self.name, "k0", k0, rule="finite")
+        self.k0 = validation.array(self.name, "k0", k0, rule="finite")
         self._check_hurwitz(f"k0 = {tuple(self.k0.tolist())}")
 
     @classmethod
@@ -108,5 +107,6 @@ class PolePlacement(Law):
         sys = chain_of_integrators(self.order)
         return control.ss(sys.A - sys.B @ self.k0[None, :], sys.B, sys.C, 0)
 
-    def evaluate(self, e, phi, gamma, r_n):
-        return (-self.k0 @ e - phi + r_n) / gamma, np.zeros(np.shape(e)[1:]), {}
+    def _evaluate(self, e, r_n, state, form):
+        u = (-self.k0 @ e - form.phi + r_n) / form.gamma
+        return LawOutput(u, np.zeros(np.shape(e)[1:]), {})

@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cascade import CascadeTerms
+from .base import LawOutput
+from .cascade import EXTRAS
 from .common import surface
 from .fosmc import FOSMC
 from .ismc import ISMC
@@ -46,19 +47,19 @@ class PrintedISMC(ISMC):
 
     name = "ISMC (printed 4.51)"
 
-    def evaluate(self, e, phi, gamma, r_n):
-        u, sigma, _ = super().evaluate(e, phi, gamma, r_n)
+    def _evaluate(self, e, r_n, state, form):
+        u, sigma, _ = super()._evaluate(e, r_n, state, form)
         rho0 = -self.k0 @ e
         c1, c2, c3 = self.c
-        z_rate = -c1 * e[1] + c2 * e[2] + c3 * e[3] - phi - gamma * rho0
-        return u, sigma, {"z": z_rate}
+        z_rate = -c1 * e[1] + c2 * e[2] + c3 * e[3] - form.phi - form.gamma * rho0
+        return LawOutput(u, sigma, {"z": z_rate})
 
 
 class PrintedCascadeISMC(ISMC):
     r"""Case 1 as printed, (4.15)-(4.20), **not** a working design.
 
-    On the coordinates (4.14), with the pieces of ``e4' = F + a rho`` from a
-    :class:`~smclab.laws.cascade.CascadeModel` built with ``terms=True``:
+    On the coordinates (4.14), with the pieces of ``e4' = F + a rho`` that a
+    :class:`~smclab.laws.cascade.CascadeModel` supplies in the form's extras:
 
     .. math::
         \dot z &= -c_1 e_2 - c_2 e_3 - c_3 e_4 - F_\text{rest}
@@ -92,22 +93,22 @@ class PrintedCascadeISMC(ISMC):
     """
 
     name = "ISMC case 1 (printed 4.18-4.20)"
+    needs_extras = EXTRAS
 
     def __init__(self, c, k0, K, reference=0.0, strict=True, b_in_z=False):
         super().__init__(c, k0, K, reference=reference, strict=strict)
         self.b_in_z = bool(b_in_z)
 
-    def evaluate(self, e, phi, gamma, r_n):
-        if not isinstance(phi, CascadeTerms):
-            raise TypeError("PrintedCascadeISMC needs the pieces of F: simulate with "
-                            "controller_model=CascadeModel(plant, terms=True)")
+    def _evaluate(self, e, r_n, state, form):
+        self._check_extras(form.extras)
+        x = form.extras
         sigma0, known = surface(self.c, e)
         rho0 = -self.k0 @ e
-        sigma = sigma0 + self.state["z"]
-        u = rho0 - (phi.f1_x3 * phi.f2 + self.K * np.sign(sigma)) / phi.a
-        beta_z = phi.b if self.b_in_z else 1.0
-        z_rate = -known - phi.F_rest - phi.f1_x3 * beta_z * rho0
-        return u, sigma, {"z": z_rate}
+        sigma = sigma0 + state["z"]
+        u = rho0 - (x["f1_x3"] * x["f2"] + self.K * np.sign(sigma)) / form.gamma
+        beta_z = x["b"] if self.b_in_z else 1.0
+        z_rate = -known - x["F_rest"] - x["f1_x3"] * beta_z * rho0
+        return LawOutput(u, sigma, {"z": z_rate})
 
 
 class PrintedFOSMC(FOSMC):
@@ -124,10 +125,10 @@ class PrintedFOSMC(FOSMC):
 
     name = "FOSMC (printed 5.40)"
 
-    def evaluate(self, e, phi, gamma, r_n):
+    def _evaluate(self, e, r_n, state, form):
         sigma, known = surface(self.c, e)
-        u = (-known - phi + r_n) / gamma - self.K * np.sign(sigma)
-        return u, sigma, {}
+        u = (-known - form.phi + r_n) / form.gamma - self.K * np.sign(sigma)
+        return LawOutput(u, sigma, {})
 
 
 class PrintedSuperTwisting(SuperTwisting):
@@ -145,9 +146,9 @@ class PrintedSuperTwisting(SuperTwisting):
 
     name = "STA (printed 5.45)"
 
-    def evaluate(self, e, phi, gamma, r_n):
+    def _evaluate(self, e, r_n, state, form):
         k1, k2, k3, k4 = self.k
         sigma, _ = surface(self.c, e)
         sgn = np.sign(sigma)
-        u = -k1 * sgn * np.sqrt(np.abs(sigma)) - k2 * sigma - self.state["omega"]
-        return u, sigma, {"omega": -k3 * sgn - k4 * sigma}
+        u = -k1 * sgn * np.sqrt(np.abs(sigma)) - k2 * sigma - state["omega"]
+        return LawOutput(u, sigma, {"omega": -k3 * sgn - k4 * sigma})

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import SurfaceLaw, check_gains, check_scalar
+from .. import validation
+from .base import LawOutput, SurfaceLaw
 from .common import surface
 
 __all__ = ["SuperTwisting", "SmoothSuperTwisting"]
@@ -46,25 +47,25 @@ class SuperTwisting(SurfaceLaw):
 
     def __init__(self, c, k, reference=0.0, strict=True, omega0=0.0):
         super().__init__(c, reference, strict)
-        k = check_gains(self.name, "k", k, length=4, rule="nonnegative")
+        k = validation.array(self.name, "k", k, length=4, rule="nonnegative")
         for i in (0, 2):
-            check_gains(self.name, f"k{i + 1}", k[i])
+            validation.scalar(self.name, f"k{i + 1}", k[i])
         self.k = k
-        self.initial = {"omega": check_scalar(self.name, "omega0", omega0, rule="finite")}
+        self.initial = {"omega": validation.scalar(self.name, "omega0", omega0, rule="finite")}
 
     def gains(self):
         return {"c": self.c, "k": self.k}
 
-    def initial_state(self, e):
+    def _initial_state(self, e, form):
         return {"omega": np.zeros(np.shape(e)[1:])}
 
-    def evaluate(self, e, phi, gamma, r_n):
+    def _evaluate(self, e, r_n, state, form):
         k1, k2, k3, k4 = self.k
         sigma, known = surface(self.c, e)
         sgn = np.sign(sigma)
-        rho1 = -k1 * np.sqrt(np.abs(sigma)) * sgn - k2 * sigma + self.state["omega"]
-        u = (rho1 - known - phi + r_n) / gamma
-        return u, sigma, {"omega": -k3 * sgn - k4 * sigma}
+        rho1 = -k1 * np.sqrt(np.abs(sigma)) * sgn - k2 * sigma + state["omega"]
+        u = (rho1 - known - form.phi + r_n) / form.gamma
+        return LawOutput(u, sigma, {"omega": -k3 * sgn - k4 * sigma})
 
 
 class SmoothSuperTwisting(SurfaceLaw):
@@ -97,8 +98,8 @@ class SmoothSuperTwisting(SurfaceLaw):
 
     def __init__(self, c, k, mu, reference=0.0, strict=True, integrate_output=False):
         super().__init__(c, reference, strict)
-        self.k = check_gains(self.name, "k", k, length=2)
-        mu = check_scalar(self.name, "mu", mu)
+        self.k = validation.array(self.name, "k", k, length=2)
+        mu = validation.scalar(self.name, "mu", mu)
         if mu < 2:
             raise ValueError(f"{self.name}: mu = {mu:g} must be >= 2 (mu = 2 is "
                              "super-twisting; below it the integral term is unbounded at "
@@ -110,20 +111,20 @@ class SmoothSuperTwisting(SurfaceLaw):
     def gains(self):
         return {"c": self.c, "k": self.k, "mu": self.mu}
 
-    def initial_state(self, e):
+    def _initial_state(self, e, form):
         zero = np.zeros(np.shape(e)[1:])
         return {name: zero for name in self.state_names}
 
-    def evaluate(self, e, phi, gamma, r_n):
+    def _evaluate(self, e, r_n, state, form):
         k1, k2 = self.k
         sigma, known = surface(self.c, e)
         sgn, mag = np.sign(sigma), np.abs(sigma)
-        smooth = -k1 * mag ** ((self.mu - 1) / self.mu) * sgn + self.state["z"]
+        smooth = -k1 * mag ** ((self.mu - 1) / self.mu) * sgn + state["z"]
         rates = {"z": -k2 * mag ** ((self.mu - 2) / self.mu) * sgn}
         if self.integrate_output:
             rates["v"] = smooth
-            rho1 = self.state["v"]
+            rho1 = state["v"]
         else:
             rho1 = smooth
-        u = (rho1 - known - phi + r_n) / gamma
-        return u, sigma, rates
+        u = (rho1 - known - form.phi + r_n) / form.gamma
+        return LawOutput(u, sigma, rates)

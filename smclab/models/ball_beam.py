@@ -81,10 +81,6 @@ class BallBeam(Model):
                        holds=lambda b: np.abs(b) < np.pi / 2),
         )
 
-    @property
-    def structure(self):
-        return (BallBeam, self.full)
-
     @cached_property
     def normal_form(self):
         if self.full:

@@ -6,17 +6,26 @@ numpy it is the simulator's right-hand side, for one run (``x`` of shape
 ``(n,)``) or a batch (``(n, N)``); evaluated with sympy symbols it is the
 symbolic model that :mod:`smclab.normal_form` differentiates. One source,
 so the two cannot drift apart.
+
+The symbolic work (simplification, Lie derivatives) is done once per process
+for each set of equations: models whose :attr:`Model.equations` are equal
+share it, whatever their parameter values.
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 import sympy as sp
 
+from ..normal_form import CanonicalModel
+
 __all__ = ["Model", "Constraint", "SymbolicModel"]
+
+_SYMBOLIC = {}   # Model.equations -> (f, g, h), shared by every model with those equations
 
 
 @dataclass(frozen=True)
@@ -82,7 +91,7 @@ class SymbolicModel:
         return self.f + self.g * self.u
 
 
-class Model:
+class Model(CanonicalModel):
     """Base class of the plant models.
 
     Subclasses set ``state_names``, ``state_units``, ``input_name`` and
@@ -176,30 +185,60 @@ class Model:
                 found.append((c, bad, value))
         return found
 
-    # -- symbolic ----------------------------------------------------------------
-    @property
-    def structure(self):
-        """What the equations depend on besides parameter values (a hashable key).
+    def take(self, index):
+        """The model for runs ``index`` of a batch: per-run parameters keep those entries.
 
-        Models with equal keys share one symbolic derivation.
+        The simulator uses it to drop the runs that have stopped. A model whose
+        parameters are not batched is returned itself.
         """
-        return (type(self),)
+        if self.params.batch_size is None:
+            return self
+        new = copy.copy(self)
+        new._params = self.params.take(index)
+        for name in list(new.__dict__):   # cached values computed from the parameters
+            if name not in ("equations", "symbolic") and \
+                    isinstance(getattr(type(new), name, None), cached_property):
+                del new.__dict__[name]
+        return new
+
+    # -- symbolic ----------------------------------------------------------------
+    @cached_property
+    def equations(self) -> tuple:
+        """The model's equations in sympy as written, with parameters as symbols.
+
+        ``(x, u, vector field, output)``: the state symbols, the input symbol,
+        the tuple that :meth:`vector_field` returns and the expression that
+        :meth:`output` returns, neither simplified (cheap to build). Equal
+        tuples mean equal equations, so this is the key under which the
+        symbolic model and the canonical form are derived once and shared.
+        """
+        x = sp.symbols(f"x1:{self.n_states + 1}", real=True)
+        u = sp.Symbol(self.input_name, real=True)
+        p_sym = self.params_class.symbols()
+        field = tuple(sp.sympify(v) for v in self.vector_field(x, u, p_sym, sp))
+        return tuple(x), u, field, sp.sympify(self.output(x, p_sym, sp))
 
     @cached_property
     def symbolic(self) -> SymbolicModel:
         """The model in sympy, with parameters as symbols (see :class:`SymbolicModel`)."""
-        x = sp.symbols(f"x1:{self.n_states + 1}", real=True)
-        u = sp.Symbol(self.input_name, real=True)
+        key = self.equations
+        if key not in _SYMBOLIC:
+            _SYMBOLIC[key] = self._affine_form()
+        f, g, h = _SYMBOLIC[key]
+        x, u = key[0], key[1]
         p_sym = self.params_class.symbols()
-        F = sp.Matrix(self.vector_field(x, u, p_sym, sp))
+        params = {getattr(p_sym, k): v for k, v in self.params.as_dict().items()
+                  if np.ndim(v) == 0}
+        return SymbolicModel(x=x, u=u, f=f, g=g, h=h, params=params)
+
+    def _affine_form(self):
+        """``(f, g, h)`` of ``x' = f(x) + g(x) u, y = h(x)`` from :attr:`equations`."""
+        _, u, field, h = self.equations
+        F = sp.Matrix(field)
         g = F.diff(u)
         if g.diff(u) != sp.zeros(*g.shape):
             raise ValueError(f"{type(self).__name__} is not affine in its input")
-        f = sp.simplify(F - g * u)
-        params = {getattr(p_sym, k): v for k, v in self.params.as_dict().items()
-                  if np.ndim(v) == 0}
-        return SymbolicModel(x=tuple(x), u=u, f=f, g=g,
-                             h=sp.sympify(self.output(x, p_sym, sp)), params=params)
+        return sp.simplify(F - g * u), g, h
 
     @cached_property
     def normal_form(self):

@@ -49,9 +49,5 @@ class Integrator(Model):
     def output(self, x, p=None, ns=np):
         return x[0]
 
-    @property
-    def structure(self):
-        return (Integrator, self.order)
-
     def __repr__(self):
         return f"Integrator(order={self.order})"

@@ -1,0 +1,291 @@
+"""The sampled-data loop: :func:`simulate` and the working state of the active runs."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .plan import make_plan
+from .recorder import Recorder
+from .result import SimulationResult
+from .tracker import RunTracker
+
+__all__ = ["simulate"]
+
+
+def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
+             controller_model=None, sensor=None, u_max=None, record_every=1, t0=0.0,
+             divergence_bound=1e6, gamma_min=None, progress=False, raise_on_failure=False):
+    """Simulate a sampled-data sliding-mode loop, one run or a batch.
+
+    Parameters
+    ----------
+    plant : Model
+        The plant, with the parameters it really has.
+    law : Law
+        The control law. Its internal states start from the first
+        measurement at ``t0``; the law object itself is not modified.
+    x0 : array_like
+        Initial state, shape ``(n,)`` for one run or ``(n, N)`` for N runs.
+    t_final : float
+        Length of the simulation (s), a whole number of sample periods.
+    Ts : float, default 1e-3
+        Controller sample period (s).
+    substeps : int, default 1
+        RK4 steps per sample period.
+    disturbance : float, array or callable, optional
+        Matched input disturbance ``delta`` added to the held input:
+        a number, an array of shape ``(N,)``, or ``delta(t)`` returning either.
+    controller_model : Model or CascadeModel, optional
+        The model whose canonical form the controller uses; default the
+        plant. Pass a nominal model to study a perturbed plant.
+    sensor : Sensor, optional
+        Measurement model with ``initial_state(t, x)`` and ``measure(t, state,
+        x)`` (see :mod:`smclab.sensors`), built for the sample period ``Ts``;
+        default: exact state.
+    u_max : float, optional
+        Actuator saturation ``|u| <= u_max``.
+    record_every : int, default 1
+        Record every m-th sample (must divide the number of samples). The
+        energy and the total variation of the input are still summed at every
+        sample (see :class:`SimulationResult`).
+    t0 : float, default 0
+    divergence_bound : float, default 1e6
+        A state component beyond it in magnitude counts as divergence.
+    gamma_min : float, optional
+        The controller's canonical form counts as singular (``cos(beta) = 0``
+        for the ball and beam) where ``|gamma| < gamma_min``; default
+        ``1e-6 |gamma|`` at the first sample.
+    progress : bool, default False
+        Show a tqdm progress bar.
+    raise_on_failure : bool, default False
+        Raise :class:`SimulationError` if a run is stopped.
+
+    Returns
+    -------
+    SimulationResult
+
+    Examples
+    --------
+    >>> import smclab
+    >>> from smclab.gains import gain_set
+    >>> law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=0.22)
+    >>> res = smclab.simulate(smclab.BallBeam(), law, [0.4, 0, 0, 0], 15.0, Ts=1e-3)
+    >>> res.status.ok, round(float(res.x[0, -1]), 3)
+    (True, 0.22)
+    """
+    plan = make_plan(plant, law, x0, t_final, Ts, substeps=substeps, disturbance=disturbance,
+                     controller_model=controller_model, sensor=sensor, u_max=u_max,
+                     record_every=record_every, t0=t0, divergence_bound=divergence_bound,
+                     gamma_min=gamma_min, progress=progress, raise_on_failure=raise_on_failure)
+    run = _Runs(plan)
+    bar = _progress_bar(plan, f"{type(plant).__name__} + {law.name}")
+    with np.errstate(all="ignore"):
+        u, rates = run.first_sample()
+        for k in range(1, plan.n_steps + 1):
+            if not run.advance(k - 1, u, rates):
+                break
+            u, rates = run.sample(k)
+            if bar is not None:
+                bar.update()
+    if bar is not None:
+        bar.close()
+    result = run.result()
+    return result.check() if plan.raise_on_failure else result
+
+
+class _Runs:
+    """The active runs: their plant and controller states, and what is recorded of them.
+
+    Every per-run array holds the active runs only (in the tracker's slot
+    order); when runs stop they are dropped from all of them at once, so a
+    stopped run costs nothing afterwards.
+    """
+
+    def __init__(self, plan):
+        self.plan = plan
+        self.tracker = RunTracker(plan.n_runs, plan.single)
+        self.x = plan.x0
+        self.plant, self.model = plan.plant, plan.model
+        self.form_of = plan.model.normal_form.evaluate
+        self.disturbance = plan.disturbance
+        self.sensor_state = self.law_state = self.recorder = self.gamma_min = None
+
+    # -- one sample: measure, control law, record ----------------------------------
+    def first_sample(self):
+        """The first sample: the sensor's and the law's initial states, then as any other."""
+        plan, t = self.plan, self.plan.t0
+        if plan.sensor is not None:
+            self.sensor_state = plan.sensor.initial_state(t, self.x)
+        form = self._measure(t)
+        gamma_min = plan.gamma_min
+        self.gamma_min = 1e-6 * np.min(np.abs(form.gamma)) if gamma_min is None else gamma_min
+        self.law_state = plan.law.initial_state(t, form)
+        self.recorder = Recorder(plan, np.shape(form.xi)[0], self.law_state,
+                                 plan.disturbance is not None)
+        return self.sample(0, form)
+
+    def sample(self, k, form=None):
+        """Measure at sample `k`, apply the law, record; the input to hold and the state rates."""
+        plan, tracker = self.plan, self.tracker
+        t = plan.t0 + k * plan.Ts
+        form = self._measure(t) if form is None else form
+        u, sigma, rates = plan.law.evaluate(t, self.law_state, form)
+        if np.shape(u) != np.shape(form.gamma):      # a law whose input is the same for all runs
+            u = u + np.zeros(np.shape(form.gamma))
+        singular = self._singular(u, form.gamma)
+        if plan.u_max is not None:
+            u = np.clip(u, -plan.u_max, plan.u_max)
+        recorder = self.recorder
+        recorder.accumulate(k, u)
+        if recorder.due(k):
+            values = {"x": self.x, "xi": form.xi, "u": u, "sigma": sigma}
+            if self.disturbance is not None:
+                values["d"] = self.disturbance(t) + np.zeros(np.shape(u))
+            recorder.record(k, None if tracker.all_active else tracker.index, values,
+                            self.law_state)
+        if singular is not None:
+            stopped = tracker.stop(singular, t, "singular", lambda i: (
+                f"the controller's canonical form is singular "
+                f"(gamma = {_at(form.gamma, i):.3g}, u = {_at(u, i):.3g})"))
+            keep = self._drop(stopped, k, law_from=k + 1)
+            u = u[keep] if keep is not None else u
+            rates = {name: r[keep] for name, r in rates.items()} if keep is not None else rates
+        return u, rates
+
+    def _measure(self, t):
+        sensor = self.plan.sensor
+        if sensor is None:
+            return self.form_of(self.x)
+        xm, self.sensor_state = sensor.measure(t, self.sensor_state, self.x)
+        return self.form_of(xm)
+
+    def _singular(self, u, gamma):
+        """Where the law cannot act (non-finite input, ``|gamma| < gamma_min``), or None."""
+        gamma_ok = np.abs(gamma) >= self.gamma_min                  # False for NaN
+        if np.isfinite(np.add.reduce(u, None)) and np.count_nonzero(gamma_ok) == gamma_ok.size:
+            return None
+        return ~(np.isfinite(u) & gamma_ok)
+
+    # -- between samples: the law's states, the plant ------------------------------
+    def advance(self, k, u, rates):
+        """From sample `k` to `k + 1`; False when no run is left to advance."""
+        if not self.tracker.index.size:
+            return False
+        plan = self.plan
+        Ts = plan.Ts
+        if rates:
+            self.law_state = {name: s + Ts * rates[name] for name, s in self.law_state.items()}
+        t, h = plan.t0 + k * Ts, Ts / plan.substeps
+        x_old, x = self.x, self.x
+        for s in range(plan.substeps):
+            x = _rk4_step(self.plant.rhs, t + s * h, x, u, h, self.disturbance)
+        self.x = x
+        # count_nonzero: the cheapest whole-batch test (max/min reductions and BLAS cost more)
+        inside = self.plant.in_domain(x)
+        if np.count_nonzero(np.abs(x) < plan.divergence_bound) != x.size or \
+                np.count_nonzero(inside) != np.size(inside):
+            self._stop_failed(x_old, t + Ts, k + 1)
+        return self.tracker.index.size > 0
+
+    def _stop_failed(self, x_old, t, k):
+        """Stop the runs whose new state diverged or left the domain (at sample `k`, time `t`)."""
+        x, bound, plant = self.x, self.plan.divergence_bound, self.plant
+        finite = (np.abs(x) < bound).all(axis=0)
+
+        def diverged(i):
+            xi = x if x.ndim == 1 else x[:, i]
+            j = int(np.argmax(~(np.abs(xi) < bound)))
+            return (f"state {plant.state_names[j]} = {xi[j]:.4g} "
+                    f"(|x| must stay below {bound:g})")
+        stopped = [self.tracker.stop(~finite, t, "diverged", diverged)]
+        failed = ~finite
+        for c, bad, value in plant.domain_violations(np.where(finite, x, x_old)):
+            stopped.append(self.tracker.stop(bad & ~failed, t, "left domain",
+                                             lambda i, c=c, v=value: c.message(_at(v, i))))
+            failed = failed | bad
+        self._drop(np.concatenate(stopped), k)
+
+    # -- stopped runs --------------------------------------------------------------
+    def _drop(self, slots, k, law_from=None):
+        """NaN the records of the runs in `slots` from sample `k`, and drop them.
+
+        Returns the slots kept (None for a single run, which simply ends).
+        """
+        tracker = self.tracker
+        runs = None if tracker.single else tracker.index[slots]
+        self.recorder.stop(runs, k, law_from)
+        if tracker.single:
+            tracker.index = tracker.index[:0]
+            return None
+        keep = tracker.drop(slots)
+        self._take(keep)
+        return keep
+
+    def _take(self, keep):
+        """Keep the runs in slots `keep` in every per-run array, model and disturbance."""
+        self.x = self.x[:, keep]
+        self.law_state = _take(self.law_state, keep)
+        self.sensor_state = _take(self.sensor_state, keep)
+        self.recorder.take(keep)
+        self.plant = self.plant.take(keep)
+        self.model = self.plant if self.plan.model is self.plan.plant else self.model.take(keep)
+        self.form_of = self.model.normal_form.evaluate
+        if self.disturbance is not None:
+            self.disturbance = _per_run(self.plan.disturbance, self.tracker.index)
+
+    def result(self):
+        plan, rec = self.plan, self.recorder
+        a = rec.arrays()
+        n_rec = rec.t.size
+        return SimulationResult(
+            t=rec.t, x=a["x"], u=a["u"], sigma=a["sigma"], xi=a["xi"],
+            reference=np.asarray(plan.law.reference(rec.t), dtype=float) + np.zeros(n_rec),
+            disturbance=a.get("d"), law_states=a["law_states"], status=self.tracker.status,
+            plant=plan.plant, law=plan.law, Ts=plan.Ts, record_every=plan.record_every,
+            u_energy=a.get("u_energy"), u_variation=a.get("u_variation"))
+
+
+def _rk4_step(rhs, t, x, u, h, dist):
+    """One classical Runge-Kutta step with the input held at ``u``."""
+    if dist is None:
+        k1 = rhs(t, x, u)
+        k2 = rhs(t, x + 0.5 * h * k1, u)
+        k3 = rhs(t, x + 0.5 * h * k2, u)
+        k4 = rhs(t, x + h * k3, u)
+    else:
+        u_mid = u + dist(t + 0.5 * h)
+        k1 = rhs(t, x, u + dist(t))
+        k2 = rhs(t, x + 0.5 * h * k1, u_mid)
+        k3 = rhs(t, x + 0.5 * h * k2, u_mid)
+        k4 = rhs(t, x + h * k3, u + dist(t + h))
+    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+def _take(state, keep):
+    """`state` (dicts, tuples, arrays with the runs last) for the runs in slots `keep`."""
+    if isinstance(state, dict):
+        return {k: _take(v, keep) for k, v in state.items()}
+    if isinstance(state, (tuple, list)):
+        return type(state)(_take(v, keep) for v in state)
+    if isinstance(state, np.ndarray) and state.ndim > 0:
+        return state[..., keep]
+    return state
+
+
+def _per_run(disturbance, index):
+    """The disturbance of the runs `index` of the batch."""
+    def d(t):
+        value = disturbance(t)
+        return value[index] if np.ndim(value) else value
+    return d
+
+
+def _at(value, i):
+    return float(np.asarray(value).reshape(-1)[i] if np.ndim(value) else value)
+
+
+def _progress_bar(plan, desc):
+    if not plan.progress:
+        return None
+    from tqdm.auto import tqdm
+    return tqdm(total=plan.n_steps, desc=desc, unit="sample", leave=False)

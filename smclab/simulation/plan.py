@@ -1,0 +1,174 @@
+"""Every argument of :func:`smclab.simulate` checked once, into a frozen :class:`Plan`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import validation
+from ..laws.base import Law
+from ..models.base import Model
+from ..normal_form import CanonicalModel
+
+__all__ = ["Plan", "make_plan"]
+
+_OWNER = "simulate"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What a simulation will do, every argument checked.
+
+    Attributes
+    ----------
+    plant : Model
+    law : Law
+    model : CanonicalModel
+        The controller's model (the plant unless another was given).
+    x0 : ndarray
+        Initial state(s), shape ``(n,)`` or ``(n, N)`` (repeated over the runs
+        of a plant with batched parameters).
+    Ts, t0 : float
+    n_steps, substeps, record_every : int
+    u_max : float or None
+    divergence_bound : float
+    gamma_min : float or None
+        None: ``1e-6 min |gamma|`` at the first sample.
+    disturbance : callable or None
+        ``delta(t)``, returning a number or one value per run.
+    sensor : object or None
+    progress, raise_on_failure : bool
+    """
+
+    plant: Model
+    law: Law
+    model: CanonicalModel
+    x0: np.ndarray
+    Ts: float
+    t0: float
+    n_steps: int
+    substeps: int
+    record_every: int
+    u_max: float | None
+    divergence_bound: float
+    gamma_min: float | None
+    disturbance: object
+    sensor: object
+    progress: bool
+    raise_on_failure: bool
+
+    @property
+    def single(self) -> bool:
+        """Whether this is one run (``x0`` of shape ``(n,)``)."""
+        return self.x0.ndim == 1
+
+    @property
+    def runs_shape(self) -> tuple:
+        """``()`` for one run, ``(N,)`` for a batch."""
+        return self.x0.shape[1:]
+
+    @property
+    def n_runs(self) -> int:
+        return 1 if self.single else self.x0.shape[1]
+
+
+def make_plan(plant, law, x0, t_final, Ts, *, substeps, disturbance, controller_model, sensor,
+              u_max, record_every, t0, divergence_bound, gamma_min, progress,
+              raise_on_failure) -> Plan:
+    """Check the arguments of :func:`smclab.simulate` (see there) and return the :class:`Plan`.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Naming the argument, its value and the rule it breaks.
+    """
+    model = _models(plant, law, controller_model)
+    Ts = validation.scalar(_OWNER, "Ts", Ts)
+    n_steps = _samples(validation.scalar(_OWNER, "t_final", t_final), Ts)
+    record_every = validation.count(_OWNER, "record_every", record_every)
+    if n_steps % record_every:
+        raise ValueError(f"simulate: record_every = {record_every} must divide the number "
+                         f"of samples t_final/Ts = {n_steps}")
+    x = _initial_state(plant, x0)
+    return Plan(
+        plant=plant, law=law, model=model, x0=x, Ts=Ts,
+        t0=validation.scalar(_OWNER, "t0", t0, rule="finite"), n_steps=n_steps,
+        substeps=validation.count(_OWNER, "substeps", substeps), record_every=record_every,
+        u_max=None if u_max is None else validation.scalar(_OWNER, "u_max", u_max),
+        divergence_bound=validation.scalar(_OWNER, "divergence_bound", divergence_bound),
+        gamma_min=None if gamma_min is None else validation.scalar(
+            _OWNER, "gamma_min", gamma_min, rule="nonnegative"),
+        disturbance=_disturbance(disturbance, x.shape[1:]), sensor=_sensor(sensor, Ts),
+        progress=bool(progress), raise_on_failure=bool(raise_on_failure))
+
+
+def _models(plant, law, controller_model):
+    if not isinstance(plant, Model):
+        raise TypeError(f"simulate: plant must be an smclab Model, got {type(plant).__name__}")
+    if not isinstance(law, Law):
+        raise TypeError(f"simulate: law must be an smclab Law, got {type(law).__name__}")
+    model = plant if controller_model is None else controller_model
+    if not isinstance(model, CanonicalModel):
+        raise TypeError(f"simulate: controller_model must be an smclab Model or CascadeModel, "
+                        f"got {type(model).__name__}")
+    law.check_model(model.normal_form)
+    return model
+
+
+def _samples(t_final, Ts):
+    n_steps = int(round(t_final / Ts))
+    if abs(n_steps * Ts - t_final) > 1e-9 * max(1.0, t_final):
+        raise ValueError(f"simulate: t_final = {t_final:g} s must be a whole number of "
+                         f"sample periods Ts = {Ts:g} s")
+    return n_steps
+
+
+def _initial_state(plant, x0):
+    x = np.array(x0, dtype=float)
+    n = plant.n_states
+    if x.ndim not in (1, 2) or x.shape[0] != n:
+        raise ValueError(f"simulate: x0 must have shape ({n},) or ({n}, N) for "
+                         f"{type(plant).__name__} with states {plant.state_names}, "
+                         f"got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"simulate: x0 = {x0!r} must be finite")
+    batch = plant.params.batch_size
+    if batch is not None:
+        if x.ndim == 1:
+            x = np.repeat(x[:, None], batch, axis=1)
+        elif x.shape[1] != batch:
+            raise ValueError(f"simulate: the plant's parameters are batched over {batch} "
+                             f"runs but x0 has {x.shape[1]}")
+    for c, bad, value in plant.domain_violations(x):
+        i = int(np.argmax(np.atleast_1d(bad)))
+        raise ValueError(f"simulate: x0 is outside the model's domain: "
+                         f"{c.message(np.asarray(value).reshape(-1)[i])}")
+    return x
+
+
+def _disturbance(d, runs_shape):
+    if d is None:
+        return None
+    fn = d if callable(d) else (lambda t, value=np.asarray(d, dtype=float): value)
+    probe = np.asarray(fn(0.0), dtype=float)
+    if probe.shape not in ((), runs_shape):
+        raise ValueError(f"simulate: the disturbance must be a number or have shape "
+                         f"{runs_shape} (one value per run), got shape {probe.shape}")
+    return fn
+
+
+def _sensor(sensor, Ts):
+    if sensor is None:
+        return None
+    if not (callable(getattr(sensor, "initial_state", None))
+            and callable(getattr(sensor, "measure", None))):
+        raise TypeError(f"simulate: sensor must have initial_state(t, x) and "
+                        f"measure(t, state, x) (see smclab.sensors), got {type(sensor).__name__}")
+    check = getattr(sensor, "check_period", None)
+    if callable(check):
+        try:
+            check(Ts)
+        except ValueError as err:
+            raise ValueError(f"simulate: sensor {sensor!r}: {err}") from None
+    return sensor

@@ -1,0 +1,231 @@
+"""What a simulation gives back: the recorded response and how each run ended."""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["RunStatus", "SimulationError", "SimulationResult", "record_every_of"]
+
+
+class SimulationError(RuntimeError):
+    """Raised by :meth:`SimulationResult.check` when some run did not finish."""
+
+
+@dataclass(frozen=True)
+class RunStatus:
+    """How one run ended.
+
+    Attributes
+    ----------
+    code : {"ok", "diverged", "left domain", "singular"}
+    t : float or None
+        Time at which the run was stopped (None if it finished).
+    reason : str
+        What happened, with the offending value.
+    """
+
+    code: str = "ok"
+    t: float | None = None
+    reason: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.code == "ok"
+
+    def __str__(self):
+        return "ok" if self.ok else f"{self.code} at t = {self.t:.4f} s: {self.reason}"
+
+
+# Arrays recorded at every m-th sample only, m > 1: id -> (weak reference, m). A
+# registry rather than an attribute, so that the arrays stay plain ndarrays.
+_DECIMATED = {}
+
+
+def _mark_decimated(array, record_every):
+    """Register `array` and the array owning its memory (numpy gives views of views that one
+    as their base)."""
+    for a in {id(array): array, id(array.base): array.base}.values():
+        if isinstance(a, np.ndarray):
+            key = id(a)
+            _DECIMATED[key] = (weakref.ref(a, lambda _, key=key: _DECIMATED.pop(key, None)),
+                               record_every)
+
+
+def record_every_of(array) -> int:
+    """Every how many samples `array` (or the array it is a view of) was recorded.
+
+    1 for anything that is not a signal of a :class:`SimulationResult` whose
+    ``record_every > 1``; :mod:`smclab.metrics` uses it to refuse what needs
+    every sample.
+    """
+    a = array
+    while isinstance(a, np.ndarray):
+        entry = _DECIMATED.get(id(a))
+        if entry is not None and entry[0]() is a:
+            return entry[1]
+        a = a.base
+    return 1
+
+
+@dataclass
+class SimulationResult:
+    """Time response of a sampled-data simulation.
+
+    Shapes follow python-control: one run gives ``x`` of shape ``(n, n_t)``
+    and ``u``, ``sigma`` of shape ``(n_t,)``; a batch of N runs inserts a runs
+    axis after the state axis, ``x`` of shape ``(n, N, n_t)`` and ``u`` of
+    shape ``(N, n_t)``. The names ``time``, ``states``, ``inputs`` and
+    ``outputs`` mean what they mean in :class:`control.TimeResponseData`.
+
+    Attributes
+    ----------
+    t : ndarray
+        Recorded sample times (also ``time``).
+    x : ndarray
+        Plant states (also ``states``).
+    u : ndarray
+        Controller output held from each sample to the next (the disturbance
+        is not included; also ``inputs``).
+    sigma : ndarray
+        Sliding variable as the controller computed it.
+    xi : ndarray
+        Canonical (phase) variables from the controller's measurements.
+    reference : ndarray
+        ``r_d(t)``, shape ``(n_t,)``.
+    disturbance : ndarray or None
+        The matched input disturbance at the sample times.
+    law_states : dict of ndarray
+        The law's internal states (z, omega, ...) at the sample times.
+    status : RunStatus or list of RunStatus
+        One per run.
+    plant : Model
+    law : Law
+    Ts : float
+        Controller sample period.
+    record_every : int
+        Every how many samples the signals were recorded.
+    u_energy, u_variation : ndarray or None
+        With ``record_every > 1``: ``int_t0^t u^2 dt`` and the total variation
+        ``sum |u_(k+1) - u_k|`` from the start to each recorded sample,
+        accumulated at every sample (what :func:`smclab.metrics.energy` and
+        :func:`~smclab.metrics.chattering_index` use for this result); None
+        when every sample is recorded.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    sigma: np.ndarray
+    xi: np.ndarray
+    reference: np.ndarray
+    disturbance: np.ndarray | None
+    law_states: dict
+    status: object
+    plant: object = field(repr=False)
+    law: object = field(repr=False)
+    Ts: float = 0.0
+    record_every: int = 1
+    u_energy: np.ndarray | None = field(default=None, repr=False)
+    u_variation: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        if self.record_every > 1:
+            _mark_decimated(self.u, self.record_every)
+
+    # -- python-control's names ----------------------------------------------------
+    @property
+    def time(self):
+        """The sample times, ``t``."""
+        return self.t
+
+    @property
+    def states(self):
+        """The plant states, ``x``."""
+        return self.x
+
+    @property
+    def inputs(self):
+        """The controller output, ``u``."""
+        return self.u
+
+    @property
+    def outputs(self):
+        """The plant output, ``y``."""
+        return self.y
+
+    # -- runs ----------------------------------------------------------------------
+    @property
+    def n_runs(self):
+        """Number of runs, or None for a single run."""
+        return None if isinstance(self.status, RunStatus) else len(self.status)
+
+    @property
+    def ok(self):
+        """Whether each run finished (bool, or bool array for a batch)."""
+        if self.n_runs is None:
+            return self.status.ok
+        return np.array([s.ok for s in self.status])
+
+    @property
+    def y(self):
+        """The plant output (e.g. the ball position)."""
+        return self.plant.output(self.x, self.plant.params)
+
+    def run(self, i):
+        """Run ``i`` of a batch as a single-run result."""
+        if self.n_runs is None:
+            raise IndexError("run(i) needs a batch result; this is a single run")
+        def pick(a):
+            return None if a is None else a[i]
+        return SimulationResult(
+            t=self.t, x=self.x[:, i], u=self.u[i], sigma=self.sigma[i], xi=self.xi[:, i],
+            reference=self.reference, disturbance=pick(self.disturbance),
+            law_states={k: v[i] for k, v in self.law_states.items()}, status=self.status[i],
+            plant=self.plant, law=self.law, Ts=self.Ts, record_every=self.record_every,
+            u_energy=pick(self.u_energy), u_variation=pick(self.u_variation))
+
+    def summary(self) -> str:
+        """One line per run that did not finish, or 'all N runs finished'."""
+        statuses = [self.status] if self.n_runs is None else self.status
+        bad = [(i, s) for i, s in enumerate(statuses) if not s.ok]
+        if not bad:
+            return f"all {len(statuses)} run(s) finished"
+        lines = [f"{len(bad)} of {len(statuses)} run(s) stopped:"]
+        lines += [f"  run {i}: {s}" for i, s in bad[:20]]
+        if len(bad) > 20:
+            lines.append(f"  ... and {len(bad) - 20} more")
+        return "\n".join(lines)
+
+    def check(self):
+        """Raise :class:`SimulationError` if any run was stopped; return self."""
+        if not np.all(self.ok):
+            raise SimulationError(self.summary())
+        return self
+
+    def to_timeresponse(self):
+        """The result as a :class:`control.TimeResponseData`.
+
+        Outputs are the plant output and sigma; inputs the controller output;
+        states the plant states. A batch becomes a multi-trace response.
+        """
+        import control
+
+        outputs = np.stack([self.y, self.sigma])
+        inputs = self.u[None]
+        multi = self.n_runs is not None
+        return control.TimeResponseData(
+            self.t, outputs, states=self.x, inputs=inputs,
+            output_labels=[self.plant.output_name, "sigma"],
+            state_labels=list(self.plant.state_names),
+            input_labels=[self.plant.input_name], multi_trace=multi,
+            sysname=f"{type(self.plant).__name__} + {self.law.name}",
+            success=bool(np.all(self.ok)), message=self.summary())
+
+    def __repr__(self):
+        runs = "1 run" if self.n_runs is None else f"{self.n_runs} runs"
+        return (f"<SimulationResult {type(self.plant).__name__} + {self.law.name}, {runs}, "
+                f"t = {self.t[0]:g}..{self.t[-1]:g} s, Ts = {self.Ts:g} s: "
+                f"{self.summary()}>")
