@@ -140,7 +140,8 @@ class Model(CanonicalModel):
         """Whether each state satisfies every constraint (bool, or bool array)."""
         ok = True
         for c in self.constraints:
-            ok = ok & c.holds(c.quantity(x))
+            holds = c.holds(c.quantity(x))
+            ok = holds if ok is True else ok & holds
         return ok
 
     # -- numeric -----------------------------------------------------------------

@@ -38,7 +38,6 @@ class Recorder:
 
     def __init__(self, plan, n_xi, law_state, disturbance):
         self.every = plan.record_every
-        self.t0, self.Ts = plan.t0, plan.Ts
         n_rec = plan.n_steps // self.every + 1
         shape = plan.runs_shape
         self.t = plan.t0 + plan.Ts * self.every * np.arange(n_rec)
@@ -48,12 +47,17 @@ class Recorder:
         if disturbance:
             self.signals["d"] = np.empty((n_rec,) + shape)
         self.law = {name: np.empty((n_rec,) + shape) for name in law_state}
+        self.written = -1          # the last recorded sample
         self._sums = None
         if self.every > 1:
             for name in ("u_energy", "u_variation"):
                 self.signals[name] = np.empty((n_rec,) + shape)
             self._sums = {"u_energy": np.zeros(shape), "u_variation": np.zeros(shape),
                           "inputs": np.empty((self.every,) + shape)}
+            # t_(k+1) - t_k, computed as the sample times are (t0 + k Ts): what the
+            # full-rate energy's np.diff(t) gives
+            k = np.arange(plan.n_steps + 1)
+            self._dt = np.diff(plan.t0 + k * plan.Ts).reshape((-1,) + (1,) * len(shape))
 
     def due(self, k):
         """Whether sample `k` is one to record."""
@@ -70,12 +74,9 @@ class Recorder:
             return
         i, inputs = k % self.every, sums["inputs"]
         if i == 0 and k > 0:
-            ks = np.arange(k - self.every, k)
-            dt = ((self.t0 + (ks + 1) * self.Ts) - (self.t0 + ks * self.Ts)).reshape(
-                (-1,) + (1,) * (inputs.ndim - 1))
-            held = np.concatenate([inputs, np.asarray(u)[None]])
-            sums["u_variation"] = sums["u_variation"] + np.abs(np.diff(held, axis=0)).sum(0)
-            sums["u_energy"] = sums["u_energy"] + (inputs ** 2 * dt).sum(0)
+            steps = np.abs(np.diff(inputs, axis=0)).sum(0) + np.abs(u - inputs[-1])
+            sums["u_variation"] = sums["u_variation"] + steps
+            sums["u_energy"] = sums["u_energy"] + (inputs ** 2 * self._dt[k - self.every:k]).sum(0)
         inputs[i] = u
 
     def record(self, k, slots, values, law_state):
@@ -96,7 +97,7 @@ class Recorder:
         if self._sums is not None:
             values = {**values, "u_energy": self._sums["u_energy"],
                       "u_variation": self._sums["u_variation"]}
-        j = k // self.every
+        j = self.written = k // self.every
         for buffers, source in ((self.signals, values), (self.law, law_state)):
             if slots is None:
                 for name, buffer in buffers.items():
@@ -106,13 +107,23 @@ class Recorder:
                     buffer[j][..., slots] = source[name]
 
     def stop(self, runs, k_first, law_from=None):
-        """NaN for batch runs `runs` from sample `k_first` on (the law's states from `law_from`)."""
+        """NaN for batch runs `runs` from sample `k_first` on (the law's states from `law_from`).
+
+        Samples not recorded yet are filled for every run at once (one
+        contiguous write) when many runs stop together: the runs still active
+        overwrite them as they are recorded.
+        """
         law_from = k_first if law_from is None else law_from
+        fill_all = runs is None or 4 * np.size(runs) >= self.signals["u"][0].size
+        unwritten = self.written + 1
         for buffers, k in ((self.signals, k_first), (self.law, law_from)):
             j = -(-k // self.every)                     # first recorded sample >= k
             for buffer in buffers.values():
                 if runs is None:
                     buffer[j:] = np.nan
+                elif fill_all:
+                    buffer[j:unwritten, ..., runs] = np.nan
+                    buffer[max(j, unwritten):] = np.nan
                 else:
                     buffer[j:, ..., runs] = np.nan
 
