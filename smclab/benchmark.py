@@ -1,14 +1,20 @@
-"""Benchmark: the sampled-data simulator against python-control's simulation.
+"""Benchmark: the sampled-data simulator against a bare numpy loop and python-control.
 
 Run ``python -m smclab.benchmark``. It simulates the ball and beam under
 first-order SMC (Table 5.1, simulation gains) for 15 s at Ts = 1 ms
 
 * with :func:`smclab.simulate`, one run and a batch of 1000 runs from
-  seeded random initial positions, and
+  seeded random initial positions, every sample recorded and every 10th;
+* with a bare numpy loop of the same closed loop on the same batch (the
+  canonical form, the law and the RK4 step of the plant, nothing checked or
+  recorded), the reference for what the simulator's bookkeeping costs;
+* with the same batch in which all runs but one leave the beam in the first
+  0.1 s, against the batch in which all finish (stopped runs should cost
+  nothing);
 * with :func:`control.input_output_response` on the same closed loop
   (continuous-time, as python-control has no zero-order-hold path),
 
-and prints seconds per run and the throughput ratio. It also times, in fresh
+and prints seconds per run and the ratios. It also times, in fresh
 interpreters, ``import smclab`` (lazy: nothing heavy), the same import followed
 by every public name (what ``import smclab`` loaded before it was lazy),
 ``from smclab.report import write_results`` (what each notebook imports) and
@@ -39,6 +45,43 @@ def _best_of(fn, repeat):
         fn()
         times.append(time.perf_counter() - start)
     return min(times)
+
+
+def bare_loop(plant, law, x0, t_final, Ts):
+    """The closed loop with nothing but numpy: canonical form, law, one RK4 step per sample.
+
+    No validation, no recording, no status, no failure handling: the floor
+    under :func:`smclab.simulate` for the same batch. The law must have no
+    internal state (FOSMC). Returns the final state.
+    """
+    form_of, rhs = plant.normal_form.evaluate, plant.rhs
+    x, h = np.array(x0, dtype=float), Ts
+    for k in range(int(round(t_final / Ts))):
+        t = k * Ts
+        u = law.evaluate(t, {}, form_of(x)).u
+        k1 = rhs(t, x, u)
+        k2 = rhs(t, x + 0.5 * h * k1, u)
+        k3 = rhs(t, x + 0.5 * h * k2, u)
+        k4 = rhs(t, x + h * k3, u)
+        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    return x
+
+
+def batch_times(plant, law, X0, t_final, Ts, repeat=3, rounds=2):
+    """Best times of the bare loop and of simulate (every sample kept, every 10th).
+
+    Each is run `repeat` times in a row, and the three in turn `rounds` times,
+    so that a machine busy for a while slows all three alike.
+    """
+    runs = {"bare": lambda: bare_loop(plant, law, X0, t_final, Ts),
+            "every sample": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts),
+            "every 10th": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts,
+                                                  record_every=10)}
+    best = dict.fromkeys(runs, float("inf"))
+    for _ in range(rounds):
+        for name, fn in runs.items():
+            best[name] = min(best[name], _best_of(fn, repeat))
+    return best
 
 
 #: (label, arguments of a fresh ``python``) for the import-time table.
@@ -89,10 +132,16 @@ def main(argv=None):
     rng = np.random.default_rng(0)
     X0 = np.zeros((4, args.runs))
     X0[0] = rng.uniform(0.25, 0.4, args.runs)
-    batch = _best_of(lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts,
-                                             record_every=10), 2)
+    times = batch_times(plant, law, X0, t_final, Ts)
     res = smclab.simulate(plant, law, X0, t_final, Ts=Ts, record_every=10)
     finished = int(np.sum(res.ok))
+    # all runs but the first roll off the end of the beam within 0.1 s
+    X0_off = np.tile(np.array([[0.39], [0.6], [0.0], [0.0]]), args.runs)
+    X0_off[:, 0] = X0[:, 0]
+    off = smclab.simulate(plant, law, X0_off, t_final, Ts=Ts, record_every=10)
+    assert int(np.sum(off.ok)) == 1 and max(s.t for s in off.status[1:]) < 0.1
+    stopped = _best_of(lambda: smclab.simulate(plant, law, X0_off, t_final, Ts=Ts,
+                                               record_every=10), 3)
 
     print(f"smclab benchmark: ball and beam, FOSMC (Table 5.1 simulation), "
           f"{t_final:g} s at Ts = {Ts * 1e3:g} ms ({int(t_final / Ts)} samples)")
@@ -100,26 +149,36 @@ def main(argv=None):
           f"{os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}, control {control.__version__}")
     print()
-    print(f"{'method':<58}{'s total':>10}{'s / run':>12}")
-    print(f"{'smclab.simulate, 1 run':<58}{single:>10.3f}{single:>12.4f}")
-    label = f"smclab.simulate, batch of {args.runs} (every 10th sample kept)"
-    print(f"{label:<58}{batch:>10.3f}{batch / args.runs:>12.5f}")
+    n = args.runs
+    rows = [("smclab.simulate, 1 run", single, 1),
+            (f"bare numpy loop, batch of {n} (nothing recorded)", times["bare"], n),
+            (f"smclab.simulate, batch of {n} (every sample kept)", times["every sample"], n),
+            (f"smclab.simulate, batch of {n} (every 10th sample kept)", times["every 10th"], n),
+            (f"smclab.simulate, batch of {n}, all but one off the beam by 0.1 s", stopped, n)]
+    print(f"{'method':<66}{'s total':>10}{'s / run':>12}")
+    for label, seconds, runs in rows:
+        print(f"{label:<66}{seconds:>10.3f}{seconds / runs:>12.5f}")
     if not args.skip_control:
         nf = plant.normal_form
 
         def closed_loop(t, x, u, params):
-            xi, phi, gamma = nf.evaluate(x)
-            return plant.rhs(t, x, law(t, xi, phi, gamma)[0])
+            return plant.rhs(t, x, law.evaluate(t, {}, nf.evaluate(x)).u)
 
         sys = control.nlsys(closed_loop, None, states=4, inputs=0, outputs=4)
         T = np.linspace(0, t_final, int(t_final / Ts) + 1)
         start = time.perf_counter()
         resp = control.input_output_response(sys, T, X0=x0)
         ctl = time.perf_counter() - start
-        print(f"{'control.input_output_response, 1 run (RK45)':<58}{ctl:>10.3f}{ctl:>12.4f}")
-        print()
+        label = "control.input_output_response, 1 run (RK45)"
+        print(f"{label:<66}{ctl:>10.3f}{ctl:>12.4f}")
+    print()
+    bare = times["bare"]
+    print(f"batch / bare loop, every sample kept:   {times['every sample'] / bare:.2f}")
+    print(f"batch / bare loop, every 10th kept:     {times['every 10th'] / bare:.2f}")
+    print(f"all but one off the beam / all finish:  {stopped / times['every 10th']:.2f}")
+    if not args.skip_control:
         print(f"throughput, batch vs input_output_response: "
-              f"{ctl / (batch / args.runs):,.0f} x")
+              f"{ctl / (times['every 10th'] / n):,.0f} x")
         print(f"final ball position: smclab {res.x[0, 0, -1]:.4f} m, python-control "
               f"{resp.states[0, -1]:.4f} m (r_d = {sp['r_d']:g} m)")
     print(f"batch runs finished: {finished} of {args.runs}")
