@@ -130,8 +130,9 @@ class _Runs:
         t = plan.t0 + k * plan.Ts
         form = self._measure(t) if form is None else form
         u, sigma, rates = plan.law.evaluate(t, self.law_state, form)
-        if np.shape(u) != np.shape(form.gamma):      # a law whose input is the same for all runs
-            u = u + np.zeros(np.shape(form.gamma))
+        runs = getattr(form.gamma, "shape", ())
+        if getattr(u, "shape", ()) != runs:      # a law whose input is the same for all runs
+            u = u + np.zeros(runs)
         singular = self._singular(u, form.gamma)
         if plan.u_max is not None:
             u = np.clip(u, -plan.u_max, plan.u_max)
