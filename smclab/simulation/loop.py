@@ -108,6 +108,7 @@ class _Runs:
         self.plant, self.model = plan.plant, plan.model
         self.form_of = plan.model.normal_form.evaluate
         self.disturbance = plan.disturbance
+        self.rk4 = _RK4()
         self.sensor_state = self.law_state = self.recorder = self.gamma_min = None
 
     # -- one sample: measure, control law, record ----------------------------------
@@ -179,7 +180,7 @@ class _Runs:
         t, h = plan.t0 + k * Ts, Ts / plan.substeps
         x_old, x = self.x, self.x
         for s in range(plan.substeps):
-            x = _rk4_step(self.plant.rhs, t + s * h, x, u, h, self.disturbance)
+            x = self.rk4(self.plant.rhs, t + s * h, x, u, h, self.disturbance)
         self.x = x
         # count_nonzero: the cheapest whole-batch test (max/min reductions and BLAS cost more)
         inside = self.plant.in_domain(x)
@@ -246,20 +247,31 @@ class _Runs:
             u_energy=a.get("u_energy"), u_variation=a.get("u_variation"))
 
 
-def _rk4_step(rhs, t, x, u, h, dist):
-    """One classical Runge-Kutta step with the input held at ``u``."""
-    if dist is None:
-        k1 = rhs(t, x, u)
-        k2 = rhs(t, x + 0.5 * h * k1, u)
-        k3 = rhs(t, x + 0.5 * h * k2, u)
-        k4 = rhs(t, x + h * k3, u)
-    else:
-        u_mid = u + dist(t + 0.5 * h)
-        k1 = rhs(t, x, u + dist(t))
-        k2 = rhs(t, x + 0.5 * h * k1, u_mid)
-        k3 = rhs(t, x + 0.5 * h * k2, u_mid)
-        k4 = rhs(t, x + h * k3, u + dist(t + h))
-    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+class _RK4:
+    """Classical Runge-Kutta steps with the input held, reusing four work arrays.
+
+    The same operations in the same order as ``x + h/6 (k1 + 2 (k2 + k3) + k4)``
+    written out, so the same numbers, without a new array for every term.
+    """
+
+    def __init__(self):
+        self._work = None
+
+    def __call__(self, rhs, t, x, u, h, dist):
+        if self._work is None or self._work[0].shape != x.shape:
+            self._work = [np.empty_like(x) for _ in range(4)]
+        k1, k2, k3, y = self._work
+        if dist is None:
+            u1 = u2 = u4 = u
+        else:
+            u1, u2, u4 = u + dist(t), u + dist(t + 0.5 * h), u + dist(t + h)
+        rhs(t, x, u1, out=k1)
+        rhs(t, np.add(x, np.multiply(k1, 0.5 * h, out=y), out=y), u2, out=k2)
+        rhs(t, np.add(x, np.multiply(k2, 0.5 * h, out=y), out=y), u2, out=k3)
+        k4 = rhs(t, np.add(x, np.multiply(k3, h, out=y), out=y), u4)
+        np.add(k2, k3, out=y)
+        y *= 2.0
+        return x + (h / 6.0) * np.add(np.add(k1, y, out=y), k4, out=y)
 
 
 def _take(state, keep):
