@@ -117,6 +117,9 @@ def ise(t, e):
 def _every_sample(fn, t, u):
     """``(t, u)`` from arrays or a result; refuse a decimated input given as an array."""
     if u is None:
+        if not hasattr(t, "u"):
+            raise TypeError(f"{fn}: give the times and the input, {fn}(t, u), or a "
+                            f"SimulationResult, {fn}(res)")
         return t.t, t.u
     m = record_every_of(u)
     if m > 1:
@@ -150,7 +153,7 @@ def energy(t, u=None, t_end=None):
         recorded with ``record_every > 1`` given as an array; for such a
         result, when ``t_end`` is not a recorded sample time.
     """
-    if u is None and t.record_every > 1:
+    if u is None and getattr(t, "record_every", 1) > 1:
         return _summed(t, "u_energy", "energy", t_end, "t_end")
     t, u = _prepare(*_every_sample("energy", t, u))
     if t_end is not None:
@@ -179,7 +182,7 @@ def chattering_index(t, u=None, window=None):
         As :func:`energy`; for a decimated result, when the window does not
         start at a recorded sample.
     """
-    if u is None and t.record_every > 1:
+    if u is None and getattr(t, "record_every", 1) > 1:
         return _summed(t, "u_variation", "chattering_index", window, "window")
     t, u = _prepare(*_every_sample("chattering_index", t, u))
     sel = _window(t, window)
