@@ -42,7 +42,7 @@ plant_classes = {c for c in classes if isinstance(c, type) and issubclass(c, mod
 assert {type(p) for p in plants} == plant_classes, f"a model is not built here: {plant_classes}"
 for plant in plants:
     x = np.full(plant.n_states, 0.1)
-    xi, phi, gamma, _ = plant.normal_form.evaluate(x)
+    xi, phi, gamma = plant.normal_form.evaluate(x)[:3]
     assert np.all(np.isfinite(plant.rhs(0.0, x, 0.0))) and np.isfinite(phi) and gamma != 0, plant
     print(f"{type(plant).__name__:22s} relative degree {plant.normal_form.relative_degree}")
 

@@ -7,7 +7,10 @@ first-order SMC (Table 5.1, simulation gains) for 15 s at Ts = 1 ms
   seeded random initial positions, every sample recorded and every 10th;
 * with a bare numpy loop of the same closed loop on the same batch (the
   canonical form, the law and the RK4 step of the plant, nothing checked or
-  recorded), the reference for what the simulator's bookkeeping costs;
+  recorded), the reference for what the simulator's bookkeeping costs, also
+  measured with numpy's transparent-huge-page advice off
+  (``NUMPY_MADVISE_HUGEPAGE=0``), which isolates the cost of the machine's
+  memory compaction from the simulator's own;
 * with the same batch in which all runs but one leave the beam in the first
   0.1 s, against the batch in which all finish (stopped runs should cost
   nothing);
@@ -65,6 +68,51 @@ def bare_loop(plant, law, x0, t_final, Ts):
         k4 = rhs(t, x + h * k3, u)
         x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
     return x
+
+
+def _hugepage_ratio(runs):
+    """The every-sample / bare ratio in a fresh interpreter with numpy's huge-page advice off.
+
+    numpy asks the kernel for transparent huge pages on large arrays. Where the
+    kernel compacts memory to find them (``defrag`` set to ``madvise``, as on the
+    CI machine), the first touch of a fresh recording buffer stalls, about a
+    second per gigabyte here, which is what recording every sample of a large
+    batch costs beyond the loop. ``NUMPY_MADVISE_HUGEPAGE=0`` (numpy's switch)
+    shows the simulator's own cost.
+    """
+    code = ("import smclab.benchmark as b; b._print_batch_ratios(" + str(runs) + ")")
+    env = {**os.environ, "NUMPY_MADVISE_HUGEPAGE": "0"}
+    out = subprocess.run([sys.executable, "-c", code], check=True, env=env,
+                         capture_output=True, text=True).stdout
+    return float(out.split()[-1])
+
+
+def _print_batch_ratios(runs):
+    """Print the every-sample / bare ratio (used by :func:`_hugepage_ratio`)."""
+    sp = scenario("set_point")
+    plant = smclab.BallBeam()
+    law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=sp["r_d"])
+    X0 = _batch_x0(runs)
+    times = batch_times(plant, law, X0, sp["t_final"], 1e-3)
+    print(times["every sample"] / times["bare"])
+
+
+def _batch_x0(runs):
+    rng = np.random.default_rng(0)
+    X0 = np.zeros((4, runs))
+    X0[0] = rng.uniform(0.25, 0.4, runs)
+    return X0
+
+
+def _transparent_hugepages():
+    """The kernel's transparent huge page settings, e.g. ``enabled=madvise defrag=madvise``."""
+    def chosen(name):
+        try:
+            text = open(f"/sys/kernel/mm/transparent_hugepage/{name}").read()
+        except OSError:
+            return "?"
+        return text[text.find("[") + 1:text.find("]")] if "[" in text else text.strip()
+    return f"enabled={chosen('enabled')} defrag={chosen('defrag')}"
 
 
 def batch_times(plant, law, X0, t_final, Ts, repeat=3, rounds=2):
@@ -129,10 +177,9 @@ def main(argv=None):
     smclab.simulate(plant, law, x0, 0.1, Ts=Ts)            # warm-up (sympy derivation)
 
     single = _best_of(lambda: smclab.simulate(plant, law, x0, t_final, Ts=Ts), 3)
-    rng = np.random.default_rng(0)
-    X0 = np.zeros((4, args.runs))
-    X0[0] = rng.uniform(0.25, 0.4, args.runs)
+    X0 = _batch_x0(args.runs)
     times = batch_times(plant, law, X0, t_final, Ts)
+    no_hugepages = _hugepage_ratio(args.runs)
     res = smclab.simulate(plant, law, X0, t_final, Ts=Ts, record_every=10)
     finished = int(np.sum(res.ok))
     # all runs but the first roll off the end of the beam within 0.1 s
@@ -174,6 +221,8 @@ def main(argv=None):
     print()
     bare = times["bare"]
     print(f"batch / bare loop, every sample kept:   {times['every sample'] / bare:.2f}")
+    print(f"  the same with NUMPY_MADVISE_HUGEPAGE=0:  {no_hugepages:.2f}   (transparent huge "
+          f"pages: {_transparent_hugepages()})")
     print(f"batch / bare loop, every 10th kept:     {times['every 10th'] / bare:.2f}")
     print(f"all but one off the beam / all finish:  {stopped / times['every 10th']:.2f}")
     if not args.skip_control:

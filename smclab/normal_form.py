@@ -47,12 +47,17 @@ class CanonicalForm(NamedTuple):
     extras : mapping of str -> ndarray
         Further pieces a form supplies for laws that need them (empty for the
         input-output form; the Case-1 form's ``f1_x3, f2, b, F_rest``).
+    x : ndarray or None
+        The (measured) plant state the form was evaluated at, shape ``(n,)``
+        or ``(n, N)``, for laws that feed back the state itself (LQR, partial
+        feedback linearisation); None when a form is built by hand without one.
     """
 
     xi: np.ndarray
     phi: np.ndarray
     gamma: np.ndarray
     extras: MappingProxyType = NO_EXTRAS
+    x: np.ndarray | None = None
 
 
 class CanonicalModel:
@@ -167,7 +172,7 @@ class NormalForm:
         -------
         CanonicalForm
             ``xi`` of shape ``(r,)`` or ``(r, N)``; ``phi``, ``gamma`` scalars
-            or of shape ``(N,)``; no extras.
+            or of shape ``(N,)``; no extras; ``x`` the state it was evaluated at.
         """
         x = np.asarray(x, dtype=float)
         values = self._fn(x, self._param_values)
@@ -186,7 +191,7 @@ class NormalForm:
             phi = phi + np.zeros(runs)
         if np.shape(gamma) != runs:
             gamma = gamma + np.zeros(runs)
-        return CanonicalForm(xi, phi, gamma)
+        return CanonicalForm(xi, phi, gamma, x=x)
 
     def xi(self, x):
         """Phase variables ``xi = (y, y', ..., y^(r-1))`` (4.48)."""

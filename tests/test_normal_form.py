@@ -29,7 +29,7 @@ def test_relative_degree_and_xi_phi_gamma_at_random_states(derived, rng):
     nf = smclab.BallBeam().normal_form
     assert nf.relative_degree == 4
     X = random_ball_beam_states(rng, 200)
-    xi, phi, gamma, _ = nf.evaluate(X)
+    xi, phi, gamma = nf.evaluate(X)[:3]
     ref = [np.broadcast_to(v, (200,)) for v in derived["fn"](X)]
     np.testing.assert_allclose(xi, np.array(ref[:4]), rtol=1e-11, atol=1e-14)
     np.testing.assert_allclose(phi, ref[4], rtol=1e-11)
@@ -62,7 +62,7 @@ def _printed(params, x):
 def test_printed_phi_gamma_of_chapter_4_are_right(derived, rng):
     X = random_ball_beam_states(rng, 100)
     nf = smclab.BallBeam().normal_form
-    _, phi, gamma, _ = nf.evaluate(X)
+    _, phi, gamma = nf.evaluate(X)[:3]
     phi4, _, gamma_printed, _ = _printed(derived["params"], X)
     np.testing.assert_allclose(phi, phi4, rtol=1e-11)
     np.testing.assert_allclose(gamma, gamma_printed, rtol=1e-11)
@@ -71,7 +71,7 @@ def test_printed_phi_gamma_of_chapter_4_are_right(derived, rng):
 def test_printed_errata_differ_from_the_derivation(derived, rng):
     """(5.34) misplaces cos x3 and 1/D; (4.45)'s y^(4) lacks the factor g."""
     X = random_ball_beam_states(rng, 100)
-    _, phi, gamma, _ = smclab.BallBeam().normal_form.evaluate(X)
+    _, phi, gamma = smclab.BallBeam().normal_form.evaluate(X)[:3]
     _, phi5, _, y4 = _printed(derived["params"], X)
     assert np.max(np.abs(phi5 - phi) / np.abs(phi)) > 0.1
     rho = 0.8
@@ -109,14 +109,14 @@ def test_relative_degrees(model, r):
     subs = dict(zip(sym.x, x)) | sym.params
     for u in (0.0, 1.3):
         lhs = float((grad * sym.rhs).subs(subs).subs(sym.u, u)[0])
-        _, phi, gamma, _ = nf.evaluate(x)
+        _, phi, gamma = nf.evaluate(x)[:3]
         assert lhs == pytest.approx(phi + gamma * u, rel=1e-10, abs=1e-12)
 
 
 def test_pendulum_canonical_form_is_that_of_39_with_the_right_sign():
     p = smclab.PendulumParams.from_table()
     x = np.array([0.7, -0.2])
-    xi, phi, gamma, _ = smclab.Pendulum().normal_form.evaluate(x)
+    xi, phi, gamma = smclab.Pendulum().normal_form.evaluate(x)[:3]
     assert phi == pytest.approx(-p.g / p.l * np.sin(0.7))
     assert gamma == pytest.approx(1 / (p.m * p.l ** 2))
 
@@ -151,7 +151,7 @@ def test_inertia_wheel_pendulum_xi_phi_gamma_from_euler_lagrange(rng):
     plant = smclab.InertiaWheelPendulum()
     X = np.vstack([rng.uniform(-1.4, 1.4, 200), rng.uniform(-3, 3, 200),
                    rng.uniform(-10, 10, 200), rng.uniform(-50, 50, 200)])   # |q1| < pi/2
-    xi_s, phi_s, gamma_s, _ = plant.normal_form.evaluate(X)
+    xi_s, phi_s, gamma_s = plant.normal_form.evaluate(X)[:3]
     ref = [np.broadcast_to(np.asarray(v, dtype=float), (200,)) for v in derived(X)]
     np.testing.assert_allclose(plant.output(X), ref[0], rtol=1e-12)
     np.testing.assert_allclose(xi_s, np.array(ref[:4]), rtol=1e-10, atol=1e-12)

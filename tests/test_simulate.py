@@ -437,3 +437,48 @@ def test_controller_model_is_type_checked():
     with pytest.raises(TypeError, match="controller_model must be an smclab Model or "
                                         "CascadeModel, got str"):
         smclab.simulate(smclab.BallBeam(), law, X0, 1.0, controller_model="BallBeam")
+
+
+def test_xi_without_a_sensor_is_what_the_controller_computed():
+    """Without a sensor xi is evaluated from the recorded x after the run; it must equal,
+    bit for bit, the xi the loop computed (recorded when the exact state comes through a
+    sensor), per run in a batch with per-run plant parameters, NaN after a run stops."""
+    base = smclab.BallBeam().params
+    plant = smclab.BallBeam(base.replace(m=base.m * np.array([0.7, 1.0, 1.4])))
+    law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=R_D)
+    x0 = np.array([[0.30, 0.05, 0.39], [0, 0, 3.0], [0, 0, 0], [0, 0, 0]])  # run 2 leaves the beam
+    kw = dict(controller_model=plant, disturbance=0.1)
+    derived = smclab.simulate(plant, law, x0, 3.0, **kw)
+    recorded = smclab.simulate(plant, law, x0, 3.0, sensor=smclab.sensors.ExactState(), **kw)
+    assert derived.measured_xi is None and recorded.measured_xi is not None
+    assert [s.code for s in derived.status] == ["ok", "ok", "left domain"]
+    np.testing.assert_array_equal(derived.xi, recorded.xi)
+    assert np.isnan(derived.xi[:, 2, -1]).all() and np.isfinite(derived.xi[:, :2]).all()
+    np.testing.assert_array_equal(derived.run(1).xi, recorded.xi[:, 1])
+
+
+class _StateFeedback(smclab.Law):
+    """u = -(gamma^-1) (phi + k (x1 - r)): uses the measured state carried by the form."""
+
+    name = "state feedback (test)"
+    order = 4
+
+    def polynomial(self):
+        return np.array([1.0])
+
+    def gains(self):
+        return {}
+
+    def evaluate(self, t, state, form):
+        u = -(form.phi + 2.0 * (form.x[0] - R_D)) / form.gamma
+        return smclab.laws.base.LawOutput(u, form.x[0] - R_D, {})
+
+
+def test_the_form_carries_the_measured_state_to_the_law():
+    """A law may feed back the plant state: what it gets is the measurement (quantised here)."""
+    q = 0.01
+    sensor = smclab.sensors.Quantizer(q, index=0)
+    res = smclab.simulate(smclab.BallBeam(), _StateFeedback(), X0, 0.5, sensor=sensor)
+    np.testing.assert_allclose(res.sigma + R_D, np.round(res.x[0] / q) * q, atol=1e-12)
+    form = smclab.BallBeam().normal_form.evaluate(np.array(X0))
+    assert form.x is not None and np.array_equal(form.x, X0)

@@ -169,7 +169,7 @@ class CascadeForm:
         return np.array(vals[:4]), vals[4:]
 
     def evaluate(self, x):
-        """The form at state(s) ``x``: ``CanonicalForm(e, F, a, extras)``.
+        """The form at state(s) ``x``: ``CanonicalForm(e, F, a, extras, x)``.
 
         ``e4' = F + a rho``; ``extras`` holds ``f1_x3`` (``df1/dx3``), ``f2``
         and ``b`` (the last row of (4.7)) and ``F_rest = F - (df1/dx3) f2``,
@@ -185,7 +185,8 @@ class CascadeForm:
         CanonicalForm
         """
         e, (F, a, *pieces) = self._values(x)
-        return CanonicalForm(e, F, a, MappingProxyType(dict(zip(EXTRAS, pieces))))
+        return CanonicalForm(e, F, a, MappingProxyType(dict(zip(EXTRAS, pieces))),
+                             np.asarray(x, dtype=float))
 
     def e(self, x):
         """The coordinates (4.14) at state(s) ``x``."""

@@ -121,8 +121,10 @@ class _Runs:
         gamma_min = plan.gamma_min
         self.gamma_min = 1e-6 * np.min(np.abs(form.gamma)) if gamma_min is None else gamma_min
         self.law_state = plan.law.initial_state(t, form)
-        self.recorder = Recorder(plan, np.shape(form.xi)[0], self.law_state,
-                                 plan.disturbance is not None)
+        # Without a sensor xi is a function of the recorded x: not stored (40 % of the
+        # memory of a batch), evaluated by SimulationResult.xi if asked for.
+        n_xi = None if plan.sensor is None else np.shape(form.xi)[0]
+        self.recorder = Recorder(plan, n_xi, self.law_state, plan.disturbance is not None)
         return self.sample(0, form)
 
     def sample(self, k, form=None):
@@ -240,7 +242,8 @@ class _Runs:
         a = rec.arrays()
         n_rec = rec.t.size
         return SimulationResult(
-            t=rec.t, x=a["x"], u=a["u"], sigma=a["sigma"], xi=a["xi"],
+            t=rec.t, x=a["x"], u=a["u"], sigma=a["sigma"], measured_xi=a.get("xi"),
+            controller_model=plan.model,
             reference=np.asarray(plan.law.reference(rec.t), dtype=float) + np.zeros(n_rec),
             disturbance=a.get("d"), law_states=a["law_states"], status=self.tracker.status,
             plant=plan.plant, law=plan.law, Ts=plan.Ts, record_every=plan.record_every,

@@ -19,8 +19,10 @@ class Recorder:
     Parameters
     ----------
     plan : Plan
-    n_xi : int
-        Number of canonical variables (the relative degree).
+    n_xi : int or None
+        Number of canonical variables (the relative degree) to record; None
+        not to record them (without a sensor they are a function of ``x``,
+        which :attr:`SimulationResult.xi` evaluates when asked).
     law_state : dict of str -> ndarray
         The law's internal states at the first sample (names and shapes).
     disturbance : bool
@@ -42,8 +44,9 @@ class Recorder:
         shape = plan.runs_shape
         self.t = plan.t0 + plan.Ts * self.every * np.arange(n_rec)
         self.signals = {"x": np.empty((n_rec, plan.plant.n_states) + shape),
-                        "xi": np.empty((n_rec, n_xi) + shape),
                         "u": np.empty((n_rec,) + shape), "sigma": np.empty((n_rec,) + shape)}
+        if n_xi is not None:
+            self.signals["xi"] = np.empty((n_rec, n_xi) + shape)
         if disturbance:
             self.signals["d"] = np.empty((n_rec,) + shape)
         self.law = {name: np.empty((n_rec,) + shape) for name in law_state}

@@ -92,7 +92,10 @@ class SimulationResult:
     sigma : ndarray
         Sliding variable as the controller computed it.
     xi : ndarray
-        Canonical (phase) variables from the controller's measurements.
+        Canonical (phase) variables from the controller's measurements: the
+        recorded ones with a sensor (``measured_xi``); without one they are a
+        function of ``x``, evaluated on first access with the controller's
+        model (``controller_model``) instead of being stored during the run.
     reference : ndarray
         ``r_d(t)``, shape ``(n_t,)``.
     disturbance : ndarray or None
@@ -113,13 +116,16 @@ class SimulationResult:
         accumulated at every sample (what :func:`smclab.metrics.energy` and
         :func:`~smclab.metrics.chattering_index` use for this result); None
         when every sample is recorded.
+    measured_xi : ndarray or None
+        ``xi`` as recorded during the run (runs with a sensor), else None.
+    controller_model : CanonicalModel or None
+        The model whose canonical form the controller used (default: the plant).
     """
 
     t: np.ndarray
     x: np.ndarray
     u: np.ndarray
     sigma: np.ndarray
-    xi: np.ndarray
     reference: np.ndarray
     disturbance: np.ndarray | None
     law_states: dict
@@ -130,10 +136,22 @@ class SimulationResult:
     record_every: int = 1
     u_energy: np.ndarray | None = field(default=None, repr=False)
     u_variation: np.ndarray | None = field(default=None, repr=False)
+    measured_xi: np.ndarray | None = field(default=None, repr=False)
+    controller_model: object = field(default=None, repr=False)
 
     def __post_init__(self):
         if self.record_every > 1:
             _mark_decimated(self.u, self.record_every)
+
+    @property
+    def xi(self):
+        """Canonical (phase) variables as the controller computed them (see the class)."""
+        if self.measured_xi is not None:
+            return self.measured_xi
+        xi = self.__dict__.get("_xi")
+        if xi is None:
+            xi = self.__dict__["_xi"] = _xi_of(self.controller_model or self.plant, self.x)
+        return xi
 
     # -- python-control's names ----------------------------------------------------
     @property
@@ -181,7 +199,9 @@ class SimulationResult:
         def pick(a):
             return None if a is None else a[i]
         return SimulationResult(
-            t=self.t, x=self.x[:, i], u=self.u[i], sigma=self.sigma[i], xi=self.xi[:, i],
+            t=self.t, x=self.x[:, i], u=self.u[i], sigma=self.sigma[i],
+            measured_xi=None if self.measured_xi is None else self.measured_xi[:, i],
+            controller_model=None if self.controller_model is None else self.controller_model.take([i]),
             reference=self.reference, disturbance=pick(self.disturbance),
             law_states={k: v[i] for k, v in self.law_states.items()}, status=self.status[i],
             plant=self.plant, law=self.law, Ts=self.Ts, record_every=self.record_every,
@@ -229,3 +249,17 @@ class SimulationResult:
         return (f"<SimulationResult {type(self.plant).__name__} + {self.law.name}, {runs}, "
                 f"t = {self.t[0]:g}..{self.t[-1]:g} s, Ts = {self.Ts:g} s: "
                 f"{self.summary()}>")
+
+
+def _xi_of(model, x):
+    """The canonical variables of ``model`` at recorded states ``x`` (NaN where stopped).
+
+    ``x`` is ``(n, n_t)`` for one run or ``(n, N, n_t)`` for a batch; a batch is
+    evaluated as ``(n, n_t, N)`` so that per-run parameters (shape ``(N,)``)
+    broadcast over the runs axis, as they do in the loop.
+    """
+    with np.errstate(all="ignore"):
+        if x.ndim == 2:
+            return model.normal_form.evaluate(x).xi
+        xi = model.normal_form.evaluate(np.ascontiguousarray(np.moveaxis(x, 1, -1))).xi
+    return np.moveaxis(xi, -1, 1)
