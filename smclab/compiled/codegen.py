@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import ast
 import inspect
+import string
 import textwrap
 import types
 
@@ -240,35 +241,58 @@ def module_source(spec: LoopSpec) -> str:
 
 
 def _loop_source(spec):
-    """``simulate_runs(...)``: every run, one after the other, sample by sample."""
-    ns, k = spec.n_states, spec.kernel
+    """``simulate_runs(...)``: every run, one after the other, sample by sample.
+
+    :data:`_LOOP` with the law's call, its internal states ``s0, s1, ...``, the
+    sensor's statements and the disturbance's expression filled in for `spec`.
+    """
+    ns, kernel = spec.n_states, spec.kernel
     gains = [f"g{i}" for i in range(spec.n_gains)]
-    states = [f"s{j}" for j in range(ns)]
-    rates = [f"rate{j}" for j in range(ns)]
-    outputs = ["u", "sigma"] if k.sigma else ["u"]
-    call = f"{', '.join(outputs + rates)}, = {k.control.__name__}(" \
+    states = [f"s{i}" for i in range(ns)]
+    rates = [f"rate{i}" for i in range(ns)]
+    outputs = ["u", "sigma"] if kernel.sigma else ["u"]
+    call = f"{', '.join(outputs + rates)}, = {kernel.control.__name__}(" \
            f"{', '.join(gains + states + ['e', 'r_n', 'phi', 'gamma'])})"
-    if not k.sigma:
-        call += "\n{pad}sigma = 0.0"
-    if k.initial is not None:
-        init = f"{', '.join(states)}, = {k.initial.__name__}({', '.join(gains + ['e'])})"
+    if not kernel.sigma:
+        call += "\n" + " " * 12 + "sigma = 0.0"
+    if kernel.initial is not None:
+        init = f"{', '.join(states)}, = {kernel.initial.__name__}({', '.join(gains + ['e'])})"
     else:
         init = "; ".join(f"{s} = 0.0" for s in states) or "pass"
-    sensor_args = [f"sa{i}" for i in range(len(spec.stages))]
     decl, reset, measure = _sensor_blocks(spec.stages)
+    sensor_args = [f"sa{i}" for i in range(len(spec.stages))]
 
-    def block(lines, spaces):
-        return "\n".join(" " * spaces + line for line in lines)
-    dist = {"none": "0.0", "constant": "D0[run]",
-            "sinusoid": "sinusoid_disturbance(tt, D0[run], D1[run], D2[run], D3[run])"}[
-        spec.disturbance]
-    has_sensor = bool(spec.stages)
-    xm = "xm" if has_sensor else "x"
-    src = f'''
-@{JIT}
-def simulate_runs(X0, P, PC, R, {", ".join(gains + ["INIT", "INIT_SET"])}, D0, D1, D2, D3, W, has_w,
+    def lines(spaces, template):
+        return "".join(" " * spaces + template.format(i=i) + "\n" for i in range(ns))
+    src = _LOOP.substitute(
+        jit=JIT, law_args=", ".join(gains + ["INIT", "INIT_SET"]),
+        sensor_args=", ".join(sensor_args + ["NOISE"]), xm="xm" if spec.stages else "x",
+        decl=_indent(decl, 4), reset_first=_indent(reset, 12), reset=_indent(reset, 8),
+        measure=_indent(measure, 12), init=init, call=call,
+        dist=_DISTURBANCE[spec.disturbance],
+        init_set_lines=lines(16, "if INIT_SET[{i}]:\n" + " " * 20 + "s{i} = INIT[run, {i}]"),
+        out_law_lines=lines(16, "out_law[{i}, run, j] = s{i}"),
+        law_step_lines=lines(12, "s{i} = s{i} + Ts * rate{i}"))
+    if spec.disturbance == "none":
+        src = src.replace("u + 0.0", "u")
+    return src.splitlines()
+
+
+def _indent(lines, spaces):
+    return "\n".join(" " * spaces + line for line in lines)
+
+
+#: The disturbance's value at time ``tt`` in the compiled loop, by kind.
+_DISTURBANCE = {"none": "0.0", "constant": "D0[run]",
+                "sinusoid": "sinusoid_disturbance(tt, D0[run], D1[run], D2[run], D3[run])"}
+
+#: The text of the compiled loop (:func:`_loop_source` fills it in). A ``${..._lines}``
+#: placeholder stands for whole lines, none or several, each ending in a newline.
+_LOOP = string.Template('''
+@$jit
+def simulate_runs(X0, P, PC, R, $law_args, D0, D1, D2, D3, W, has_w,
                   DT, Ts, t0, n_steps, substeps, every, u_max, bound, gamma_min,
-                  {", ".join(sensor_args + ["NOISE"]) if sensor_args else "NOISE"},
+                  $sensor_args,
                   out_x, out_xi, out_u, out_sigma, out_d, out_law, out_energy, out_var,
                   code, k_stop, x_stop, v_stop):
     N, n = X0.shape
@@ -279,7 +303,7 @@ def simulate_runs(X0, P, PC, R, {", ".join(gains + ["INIT", "INIT_SET"])}, D0, D
     e = np.empty(r)
     inputs = np.empty(every)
     h = Ts / substeps
-{block(decl, 4)}
+$decl
     if gamma_min < 0.0:             # default: 1e-6 min |gamma| over the runs' first samples
         smallest = np.inf
         for run in range(N):
@@ -287,9 +311,9 @@ def simulate_runs(X0, P, PC, R, {", ".join(gains + ["INIT", "INIT_SET"])}, D0, D
             t = t0
             for i in range(n):
                 x[i] = X0[run, i]
-{block(reset, 12)}
-{block(measure, 12)}
-            phi, gamma = canonical({xm}, PC[run], xi)
+$reset_first
+$measure
+            phi, gamma = canonical($xm, PC[run], xi)
             smallest = min(smallest, abs(gamma))
         gamma_min = 1e-6 * smallest
     for run in range(N):
@@ -297,21 +321,19 @@ def simulate_runs(X0, P, PC, R, {", ".join(gains + ["INIT", "INIT_SET"])}, D0, D
         pc = PC[run]
         for i in range(n):
             x[i] = X0[run, i]
-{block(reset, 8)}
+$reset
         energy = 0.0
         variation = 0.0
         for k in range(n_steps + 1):
             t = t0 + k * Ts
-{block(measure, 12)}
-            phi, gamma = canonical({xm}, pc, xi)
+$measure
+            phi, gamma = canonical($xm, pc, xi)
             for i in range(r):
                 e[i] = xi[i] - R[k, i]
             r_n = R[k, r]
             if k == 0:
-                {init}
-{"".join(f"""                if INIT_SET[{j}]:
-                    s{j} = INIT[run, {j}]
-""" for j in range(ns))}            {call.format(pad=" " * 12)}
+                $init
+${init_set_lines}            $call
             singular = not (math.isfinite(u) and abs(gamma) >= gamma_min)
             if u_max >= 0.0:
                 if u > u_max:
@@ -341,9 +363,8 @@ def simulate_runs(X0, P, PC, R, {", ".join(gains + ["INIT", "INIT_SET"])}, D0, D
                 out_sigma[run, j] = sigma
                 if out_d.shape[1]:
                     tt = t
-                    out_d[run, j] = {dist}
-{"".join(f"""                out_law[{jj}, run, j] = s{jj}
-""" for jj in range(ns))}                if every > 1:
+                    out_d[run, j] = $dist
+${out_law_lines}                if every > 1:
                     out_energy[run, j] = energy
                     out_var[run, j] = variation
             if singular:
@@ -356,15 +377,14 @@ def simulate_runs(X0, P, PC, R, {", ".join(gains + ["INIT", "INIT_SET"])}, D0, D
                 break
             if k == n_steps:
                 break
-{"".join(f"""            s{j} = s{j} + Ts * rate{j}
-""" for j in range(ns))}            ts = t0 + k * Ts
+${law_step_lines}            ts = t0 + k * Ts
             for s in range(substeps):
                 tt = ts + s * h
-                u1 = u + {dist}
+                u1 = u + $dist
                 tt = ts + s * h + 0.5 * h
-                u2 = u + {dist}
+                u2 = u + $dist
                 tt = ts + s * h + h
-                u4 = u + {dist}
+                u4 = u + $dist
                 rk4(x, u1, u2, u4, h, p, W[run])
             finite = True
             for i in range(n):
@@ -379,10 +399,7 @@ def simulate_runs(X0, P, PC, R, {", ".join(gains + ["INIT", "INIT_SET"])}, D0, D
                 fill_nan(out_x, out_xi, out_u, out_sigma, out_d, out_energy, out_var,
                          out_law, run, j0, j0)
                 break
-'''
-    if spec.disturbance == "none":
-        src = src.replace("u + 0.0", "u")
-    return src.splitlines()
+''')
 
 
 def _sensor_blocks(stages):
