@@ -2,8 +2,8 @@
 
 Buffers are time-major (sample first), so that recording a sample writes one
 contiguous block per signal; the result's arrays are views with the time axis
-last, as python-control's. A buffer is filled with NaN for a run once, when
-the run stops, not masked at every sample.
+last, as python-control's. Buffers start as NaN: a run that stops is not
+written again, so nothing is masked, at any sample.
 """
 
 from __future__ import annotations
@@ -43,18 +43,18 @@ class Recorder:
         n_rec = plan.n_steps // self.every + 1
         shape = plan.runs_shape
         self.t = plan.t0 + plan.Ts * self.every * np.arange(n_rec)
-        self.signals = {"x": np.empty((n_rec, plan.plant.n_states) + shape),
-                        "u": np.empty((n_rec,) + shape), "sigma": np.empty((n_rec,) + shape)}
+        self.signals = {"x": _unrecorded((n_rec, plan.plant.n_states) + shape),
+                        "u": _unrecorded((n_rec,) + shape), "sigma": _unrecorded((n_rec,) + shape)}
         if n_xi is not None:
-            self.signals["xi"] = np.empty((n_rec, n_xi) + shape)
+            self.signals["xi"] = _unrecorded((n_rec, n_xi) + shape)
         if disturbance:
-            self.signals["d"] = np.empty((n_rec,) + shape)
-        self.law = {name: np.empty((n_rec,) + shape) for name in law_state}
+            self.signals["d"] = _unrecorded((n_rec,) + shape)
+        self.law = {name: _unrecorded((n_rec,) + shape) for name in law_state}
         self.written = -1          # the last recorded sample
         self._sums = None
         if self.every > 1:
             for name in ("u_energy", "u_variation"):
-                self.signals[name] = np.empty((n_rec,) + shape)
+                self.signals[name] = _unrecorded((n_rec,) + shape)
             self._sums = {"u_energy": np.zeros(shape), "u_variation": np.zeros(shape),
                           "inputs": np.empty((self.every,) + shape)}
             # t_(k+1) - t_k, computed as the sample times are (t0 + k Ts): what the
@@ -112,23 +112,22 @@ class Recorder:
     def stop(self, runs, k_first, law_from=None):
         """NaN for batch runs `runs` from sample `k_first` on (the law's states from `law_from`).
 
-        Samples not recorded yet are filled for every run at once (one
-        contiguous write) when many runs stop together: the runs still active
-        overwrite them as they are recorded.
+        `runs` is None for a single run. The buffers start as NaN and a stopped
+        run is not recorded again, so only what is already recorded is cleared:
+        the sample of a run stopped after its input was recorded (a singular
+        canonical form).
         """
         law_from = k_first if law_from is None else law_from
-        fill_all = runs is None or 4 * np.size(runs) >= self.signals["u"][0].size
-        unwritten = self.written + 1
+        end = self.written + 1
         for buffers, k in ((self.signals, k_first), (self.law, law_from)):
             j = -(-k // self.every)                     # first recorded sample >= k
+            if j >= end:
+                continue
             for buffer in buffers.values():
                 if runs is None:
-                    buffer[j:] = np.nan
-                elif fill_all:
-                    buffer[j:unwritten, ..., runs] = np.nan
-                    buffer[max(j, unwritten):] = np.nan
+                    buffer[j:end] = np.nan
                 else:
-                    buffer[j:, ..., runs] = np.nan
+                    buffer[j:end, ..., runs] = np.nan
 
     def take(self, keep):
         """Keep the running sums of the slots `keep` only (the others have stopped)."""
@@ -143,3 +142,18 @@ class Recorder:
         out["law_states"] = {name: last(b) for name, b in self.law.items()}
         return out
 
+
+def _unrecorded(shape):
+    """A buffer of NaN, its memory written now rather than sample by sample.
+
+    Besides marking what is never recorded (the samples after a run stops),
+    writing the whole buffer at once takes its pages while the memory the
+    previous simulation freed is still there to reuse. On a virtual machine
+    that hands free memory back to its host (free page reporting, as on the CI
+    machine), buffers touched a sample at a time through a run of several
+    seconds find that memory gone and fault every page back in from the host:
+    in the benchmark's batch of 1000 with every sample kept, 140-150 MiB were
+    handed back during each run and recording took 0.95 s (cProfile), against
+    10-26 MiB and 0.18 s to fill plus 0.16 s to record.
+    """
+    return np.full(shape, np.nan)
