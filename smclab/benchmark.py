@@ -9,8 +9,9 @@ first-order SMC (Table 5.1, simulation gains) for 15 s at Ts = 1 ms
   canonical form, the law and the RK4 step of the plant, nothing checked or
   recorded), the reference for what the simulator's bookkeeping costs, also
   measured with numpy's transparent-huge-page advice off
-  (``NUMPY_MADVISE_HUGEPAGE=0``), which isolates the cost of the machine's
-  memory compaction from the simulator's own;
+  (``NUMPY_MADVISE_HUGEPAGE=0``): how the machine hands out memory weighs on
+  what recording every sample costs, and the header line says how this one
+  does (huge pages, free page reporting to a virtual machine's host);
 * with the same batch in which all runs but one leave the beam in the first
   0.1 s, against the batch in which all finish (stopped runs should cost
   nothing);
@@ -238,12 +239,10 @@ def _print_compiled(plant, law, x0, X0, t_final, Ts, numpy_single, numpy_batch, 
 def _hugepage_ratio(runs):
     """The every-sample / bare ratio in a fresh interpreter with numpy's huge-page advice off.
 
-    numpy asks the kernel for transparent huge pages on large arrays. Where the
-    kernel compacts memory to find them (``defrag`` set to ``madvise``, as on the
-    CI machine), the first touch of a fresh recording buffer stalls, about a
-    second per gigabyte here, which is what recording every sample of a large
-    batch costs beyond the loop. ``NUMPY_MADVISE_HUGEPAGE=0`` (numpy's switch)
-    shows the simulator's own cost.
+    numpy asks the kernel for transparent huge pages on large arrays, such as
+    the 0.72 GB of recording buffers of a batch of 1000 with every sample
+    kept; ``NUMPY_MADVISE_HUGEPAGE=0`` (numpy's switch) shows what the ratio
+    is with the kernel's 4 KiB pages.
     """
     code = ("import smclab.benchmark as b; b._print_batch_ratios(" + str(runs) + ")")
     env = {**os.environ, "NUMPY_MADVISE_HUGEPAGE": "0"}
@@ -269,18 +268,33 @@ def _batch_x0(runs):
     return X0
 
 
-def _transparent_hugepages():
-    """The kernel's transparent huge page settings, e.g. ``enabled=madvise defrag=madvise``."""
-    def chosen(name):
+def _memory_settings():
+    """How the kernel hands out memory: transparent huge pages and free page reporting.
+
+    E.g. ``transparent huge pages enabled=madvise defrag=madvise; free page
+    reporting (155 GiB handed back since boot)``. With free page reporting (``page_reporting``, a virtual
+    machine's balloon device) free memory goes back to the host, and pages
+    touched later come back from it one fault at a time: the reason the
+    simulator writes its recording buffers when it makes them
+    (:func:`smclab.simulation.recorder._unrecorded`).
+    """
+    def chosen(path):
         try:
-            text = open(f"/sys/kernel/mm/transparent_hugepage/{name}").read()
+            text = open(path).read()
         except OSError:
             return "?"
         return text[text.find("[") + 1:text.find("]")] if "[" in text else text.strip()
-    return f"enabled={chosen('enabled')} defrag={chosen('defrag')}"
+    thp, reporting = "/sys/kernel/mm/transparent_hugepage/", "/sys/module/page_reporting/"
+    reported = chosen(reporting + "parameters/reported_kib")      # this VM kernel's counter
+    if reported.isdigit():
+        pages = f"free page reporting ({int(reported) / 2**20:.0f} GiB handed back since boot)"
+    else:
+        pages = "free page reporting " + ("in the kernel" if os.path.isdir(reporting) else "off")
+    return (f"transparent huge pages enabled={chosen(thp + 'enabled')} "
+            f"defrag={chosen(thp + 'defrag')}; {pages}")
 
 
-def batch_times(plant, law, X0, t_final, Ts, repeat=3, rounds=2):
+def batch_times(plant, law, X0, t_final, Ts, repeat=3, rounds=3):
     """Best times of the bare loop and of simulate (every sample kept, every 10th).
 
     Each is run `repeat` times in a row, and the three in turn `rounds` times,
@@ -295,6 +309,24 @@ def batch_times(plant, law, X0, t_final, Ts, repeat=3, rounds=2):
         for name, fn in runs.items():
             best[name] = min(best[name], _best_of(fn, repeat))
     return best
+
+
+def control_time(plant, law, x0, t_final, Ts):
+    """Seconds and response of :func:`control.input_output_response` on the same closed loop.
+
+    The loop is continuous (python-control has no zero-order-hold path): RK45
+    with its adaptive step resolving every switch of ``sign(sigma)``.
+    """
+    nf = plant.normal_form
+
+    def closed_loop(t, x, u, params):
+        return plant.rhs(t, x, law.evaluate(t, {}, nf.evaluate(x)).u)
+
+    sys = control.nlsys(closed_loop, None, states=4, inputs=0, outputs=4)
+    T = np.linspace(0, t_final, int(t_final / Ts) + 1)
+    start = time.perf_counter()
+    resp = control.input_output_response(sys, T, X0=x0)
+    return time.perf_counter() - start, resp
 
 
 #: (label, arguments of a fresh ``python``) for the import-time table.
@@ -362,6 +394,7 @@ def main(argv=None):
     print(f"machine: {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}, control {control.__version__}")
+    print(f"memory: {_memory_settings()}")
     print()
     n = args.runs
     rows = [("smclab.simulate, 1 run", single, 1),
@@ -373,23 +406,13 @@ def main(argv=None):
     for label, seconds, runs in rows:
         print(f"{label:<66}{seconds:>10.3f}{seconds / runs:>12.5f}")
     if not args.skip_control:
-        nf = plant.normal_form
-
-        def closed_loop(t, x, u, params):
-            return plant.rhs(t, x, law.evaluate(t, {}, nf.evaluate(x)).u)
-
-        sys = control.nlsys(closed_loop, None, states=4, inputs=0, outputs=4)
-        T = np.linspace(0, t_final, int(t_final / Ts) + 1)
-        start = time.perf_counter()
-        resp = control.input_output_response(sys, T, X0=x0)
-        ctl = time.perf_counter() - start
+        ctl, resp = control_time(plant, law, x0, t_final, Ts)
         label = "control.input_output_response, 1 run (RK45)"
         print(f"{label:<66}{ctl:>10.3f}{ctl:>12.4f}")
     print()
     bare = times["bare"]
     print(f"batch / bare loop, every sample kept:   {times['every sample'] / bare:.2f}")
-    print(f"  the same with NUMPY_MADVISE_HUGEPAGE=0:  {no_hugepages:.2f}   (transparent huge "
-          f"pages: {_transparent_hugepages()})")
+    print(f"  the same with NUMPY_MADVISE_HUGEPAGE=0:  {no_hugepages:.2f}")
     print(f"batch / bare loop, every 10th kept:     {times['every 10th'] / bare:.2f}")
     print(f"all but one off the beam / all finish:  {stopped / times['every 10th']:.2f}")
     if not args.skip_control:
