@@ -152,7 +152,7 @@ def _unrecorded(shape):
     that hands free memory back to its host (free page reporting, as on the CI
     machine), buffers touched a sample at a time through a run of several
     seconds find that memory gone and fault every page back in from the host:
-    in the benchmark's batch of 1000 with every sample kept, 140-150 MiB were
+    in the benchmark's batch of 1000 with every sample kept, 136-152 MiB were
     handed back during each run and recording took 0.95 s (cProfile), against
     10-26 MiB and 0.18 s to fill plus 0.16 s to record.
     """
