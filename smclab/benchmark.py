@@ -59,6 +59,23 @@ def _best_of(fn, repeat):
     return min(times)
 
 
+def _interleaved_best(runs, rounds, repeat):
+    """Best time of each of `runs` (name -> function), each run `repeat(name)` times in a
+    row and all in turn `rounds` times, so that a machine busy for a while slows all alike."""
+    best = dict.fromkeys(runs, float("inf"))
+    for _ in range(rounds):
+        for name, fn in runs.items():
+            best[name] = min(best[name], _best_of(fn, repeat(name)))
+    return best
+
+
+def _print_rows(rows, digits):
+    """The table of (label, seconds, runs): seconds in total and per run."""
+    print(f"{'method':<66}{'s total':>10}{'s / run':>12}")
+    for label, seconds, runs in rows:
+        print(f"{label:<66}{seconds:>10.{digits}f}{seconds / runs:>12.5f}")
+
+
 def bare_loop(plant, law, x0, t_final, Ts):
     """The closed loop with nothing but numpy: canonical form, law, one RK4 step per sample.
 
@@ -195,10 +212,7 @@ def compiled_times(plant, law, x0, X0, t_final, Ts, repeat=3):
                                                           backend="numba", record_every=10),
         "hand batch": lambda: hand(*many),
     }
-    best = dict.fromkeys(runs, float("inf"))
-    for _ in range(2):
-        for name, fn in runs.items():
-            best[name] = min(best[name], _best_of(fn, repeat if "batch" in name else 5 * repeat))
+    best = _interleaved_best(runs, 2, lambda name: repeat if "batch" in name else 5 * repeat)
     res = smclab.simulate(plant, law, x0, t_final, Ts=Ts, backend="numba")
     best["final r"] = (float(res.x[0, -1]), float(hand(*one)[0][0, -1, 0]))
     best["hand compile"] = hand_compile
@@ -220,9 +234,7 @@ def _print_compiled(plant, law, x0, X0, t_final, Ts, numpy_single, numpy_batch, 
              best["numba batch every 10th"], n),
             (f"hand-written numba loop, batch of {n} (x, u of every sample kept)",
              best["hand batch"], n)]
-    print(f"{'method':<66}{'s total':>10}{'s / run':>12}")
-    for label, seconds, runs in rows:
-        print(f"{label:<66}{seconds:>10.4f}{seconds / runs:>12.5f}")
+    _print_rows(rows, 4)
     print(f"compile: backend {cold:.1f} s in a new interpreter with an empty cache, "
           f"{cached:.2f} s with the cache filled; hand-written loop {best['hand compile']:.1f} s")
     numba_r, hand_r = best["final r"]
@@ -272,11 +284,11 @@ def _memory_settings():
     """How the kernel hands out memory: transparent huge pages and free page reporting.
 
     E.g. ``transparent huge pages enabled=madvise defrag=madvise; free page
-    reporting (155 GiB handed back since boot)``. With free page reporting (``page_reporting``, a virtual
-    machine's balloon device) free memory goes back to the host, and pages
-    touched later come back from it one fault at a time: the reason the
-    simulator writes its recording buffers when it makes them
-    (:func:`smclab.simulation.recorder._unrecorded`).
+    reporting (155 GiB handed back since boot)``. With free page reporting
+    (``page_reporting``, a virtual machine's balloon device) free memory goes
+    back to the host, and pages touched later come back from it one fault at a
+    time: the reason the simulator writes its recording buffers when it makes
+    them (:func:`smclab.simulation.recorder._unrecorded`).
     """
     def chosen(path):
         try:
@@ -304,11 +316,7 @@ def batch_times(plant, law, X0, t_final, Ts, repeat=3, rounds=3):
             "every sample": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts),
             "every 10th": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts,
                                                   record_every=10)}
-    best = dict.fromkeys(runs, float("inf"))
-    for _ in range(rounds):
-        for name, fn in runs.items():
-            best[name] = min(best[name], _best_of(fn, repeat))
-    return best
+    return _interleaved_best(runs, rounds, lambda name: repeat)
 
 
 def control_time(plant, law, x0, t_final, Ts):
@@ -402,9 +410,7 @@ def main(argv=None):
             (f"smclab.simulate, batch of {n} (every sample kept)", times["every sample"], n),
             (f"smclab.simulate, batch of {n} (every 10th sample kept)", times["every 10th"], n),
             (f"smclab.simulate, batch of {n}, all but one off the beam by 0.1 s", stopped, n)]
-    print(f"{'method':<66}{'s total':>10}{'s / run':>12}")
-    for label, seconds, runs in rows:
-        print(f"{label:<66}{seconds:>10.3f}{seconds / runs:>12.5f}")
+    _print_rows(rows, 3)
     if not args.skip_control:
         ctl, resp = control_time(plant, law, x0, t_final, Ts)
         label = "control.input_output_response, 1 run (RK45)"
