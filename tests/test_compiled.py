@@ -34,7 +34,9 @@ from smclab.gains import gain_set, table_5_1
 
 SP = scenario("set_point")
 X0, R_D = np.array(SP["x0"]), SP["r_d"]
-TS = 2e-3          # the rig's sample period: sensor and saturation runs
+RIG = scenario("rig")
+RESOLUTION = RIG["position_resolution"]
+TS = RIG["Ts"]     # the rig's sample period: sensor and saturation runs
 T_FINAL = 10.0
 
 
@@ -94,14 +96,24 @@ def test_backend_is_validated():
 
 def test_pole_placement_agrees_to_round_off():
     law = smclab.PolePlacement.from_poles([-1, -2, -3, -4], reference=R_D)
-    a, b = _both(smclab.BallBeam(), law, X0, 15.0, 1e-3, substeps=2)
+    a, b = _both(smclab.BallBeam(), law, X0, SP["t_final"], 1e-3, substeps=2)
     assert a.status.ok and b.status.ok
     assert np.max(np.abs(a.x - b.x)) < 1e-9 and np.max(np.abs(a.u - b.u)) < 1e-9
     assert np.all(b.sigma == 0)
     X, plant = _batch()
-    a, b = _both(plant.take([0, 1, 2]), law, X[:, :3], 15.0, 1e-3)
+    a, b = _both(plant.take([0, 1, 2]), law, X[:, :3], SP["t_final"], 1e-3)
     assert np.all(a.ok) and np.all(b.ok)
     assert np.max(np.abs(a.x - b.x)) < 1e-9 and np.max(np.abs(a.u - b.u)) < 1e-9
+
+
+def test_any_reference_is_tabulated_as_the_numpy_loop_reads_it():
+    """A Python function of t (derivatives taken as zero) and a Sinusoid (exact ones): the
+    compiled loop reads the table of ``reference.derivatives`` at the sample times."""
+    for reference in (lambda t: R_D - 0.05 * (t > 3.0), smclab.Sinusoid(0.03, 0.5, R_D)):
+        law = smclab.PolePlacement.from_poles([-1, -2, -3, -4], reference=reference)
+        a, b = _both(smclab.BallBeam(), law, X0, 6.0, 1e-3)
+        assert a.status.ok and b.status.ok
+        assert np.max(np.abs(a.x - b.x)) < 1e-9 and np.max(np.abs(a.u - b.u)) < 1e-9
 
 
 @pytest.mark.parametrize("name", list(_laws()))
@@ -120,7 +132,8 @@ def test_sliding_law_on_the_rig_batch_with_per_run_plants(name):
     beam's, saturation, a sinusoidal matched disturbance with one amplitude per run,
     record_every > 1 (the energy and chattering sums of every sample)."""
     X, plant = _batch()
-    sensor = sensors.rig_sensor(("levant", "backward"), Ts=TS, resolution=1e-3, L=(2.0, 20.0))
+    sensor = sensors.rig_sensor(("levant", "backward"), Ts=TS,
+                                resolution=RESOLUTION, L=(2.0, 20.0))
     d = Sinusoid(amplitude=np.array([0.1, 0.2, 0.3, 0.1]), omega=2.0)
     a, b = _both(plant, _laws("implementation")[name], X, T_FINAL, TS, sensor=sensor, u_max=12.0,
                  disturbance=d, record_every=5)
@@ -133,7 +146,7 @@ def test_sliding_law_on_the_rig_batch_with_per_run_plants(name):
 
 def test_sensor_chain_with_noise_single_run_and_constant_disturbance():
     """The compiled noise is numpy's: drawn from each stage's seed in the numpy loop's order."""
-    sensor = sensors.Quantizer(1e-3) >> sensors.GaussianNoise([1e-4, 1e-3], index=[0, 2],
+    sensor = sensors.Quantizer(RESOLUTION) >> sensors.GaussianNoise([1e-4, 1e-3], index=[0, 2],
                                                               seed=7) >> \
         sensors.BackwardDifference(TS, initial="exact")
     law = _laws("implementation")["ISMC"]
@@ -166,8 +179,6 @@ def test_unsupported_inputs_are_refused_with_what_is_supported():
         run(disturbance=lambda t: 0.1)
     with pytest.raises(ValueError, match="state_disturbance .* Python function"):
         run(state_disturbance=lambda t: np.zeros(4))
-    with pytest.raises(ValueError, match="reference .* cannot be compiled.*Piecewise"):
-        run(law=smclab.FOSMC(c=law.c, K=law.K, reference=lambda t: 0.2))
     from smclab.laws.printed import PrintedFOSMC
     with pytest.raises(ValueError, match="PrintedFOSMC .*supported: FOSMC"):
         run(law=PrintedFOSMC(c=law.c, K=law.K, reference=R_D, strict=False))

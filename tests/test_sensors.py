@@ -225,8 +225,10 @@ def test_batches_of_runs_are_measured_run_by_run():
 
 
 def test_stage_functions_give_each_run_on_arrays_what_they_give_it_on_numbers(rng):
-    """The stages call them on all runs at once, the compiled backend on one run's floats:
-    both must give the same numbers (also where z0 equals the reading: sign(0))."""
+    """The stages call them on all runs at once, the compiled backend compiles them with
+    numba and calls them on one run's floats: both must give the same numbers (also where
+    z0 equals the reading: sign(0))."""
+    from numba import njit
     a, b, c, d = rng.normal(size=(4, 50))
     c[:5] = a[:5]
     Ts, lam0, lam1 = 2e-3, 1.1, 1.5
@@ -234,8 +236,9 @@ def test_stage_functions_give_each_run_on_arrays_what_they_give_it_on_numbers(rn
              (levant_update, (a, b, c, Ts, lam0, lam1, d ** 2))]
     for fn, args in calls:
         on_arrays = np.array(fn(*args)).reshape(-1, a.size)
+        compiled = njit(error_model="numpy")(fn)      # as smclab.compiled compiles them
         for i in range(a.size):
-            one = fn(*(float(v[i]) if np.ndim(v) else v for v in args))
+            one = compiled(*(float(v[i]) if np.ndim(v) else v for v in args))
             assert np.array_equal(np.ravel(one), on_arrays[:, i]), (fn.__name__, i)
 
 

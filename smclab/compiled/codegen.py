@@ -290,7 +290,7 @@ _DISTURBANCE = {"none": "0.0", "constant": "D0[run]",
 #: placeholder stands for whole lines, none or several, each ending in a newline.
 _LOOP = string.Template('''
 @$jit
-def simulate_runs(X0, P, PC, R, $law_args, D0, D1, D2, D3, W, has_w,
+def simulate_runs(X0, P, PC, R, $law_args, D0, D1, D2, D3, W,
                   DT, Ts, t0, n_steps, substeps, every, u_max, bound, gamma_min,
                   $sensor_args,
                   out_x, out_xi, out_u, out_sigma, out_d, out_law, out_energy, out_var,

@@ -7,7 +7,6 @@ import numpy as np
 from .. import disturbances
 from ..models.base import Model
 from ..normal_form import NormalForm
-from ..reference import Constant, Piecewise, Sinusoid
 from ..simulation.result import RunStatus, SimulationResult
 from . import codegen
 from .cache import load_module
@@ -82,7 +81,7 @@ def simulate_compiled(plan, disturbance, state_disturbance, sensor):
     gains = [np.ascontiguousarray(g, dtype=float) if np.ndim(g) else g for g in kernel.gains]
     module.simulate_runs(
         X0, P, PC, R, *gains, INIT, INIT_SET, *D, W if W is not None else np.zeros((N, n)),
-        W is not None, DT, plan.Ts, plan.t0, plan.n_steps, plan.substeps, every,
+        DT, plan.Ts, plan.t0, plan.n_steps, plan.substeps, every,
         -1.0 if plan.u_max is None else plan.u_max, plan.divergence_bound,
         -1.0 if plan.gamma_min is None else plan.gamma_min, *sensor_args, noise,
         *out.values(), code, k_stop, x_stop, v_stop)
@@ -111,20 +110,9 @@ def _normal_form(model):
 
 
 def _reference_table(ref, t, r):
-    """``[r_d, r_d', ..., r_d^(r)]`` at every sample time, as the numpy loop computes them."""
-    R = np.zeros((t.size, r + 1))
-    if type(ref) is Constant:
-        R[:, 0] = ref.value
-    elif type(ref) is Piecewise:
-        R[:, 0] = ref(t)
-    elif type(ref) is Sinusoid:
-        for k, tk in enumerate(t.tolist()):
-            R[k] = ref.derivatives(tk, r)
-    else:
-        raise ValueError(f"{_OWNER}: the reference {ref!r} cannot be compiled; supported: a "
-                         "number, smclab.reference.Constant, Piecewise or Sinusoid (a Python "
-                         "function of t runs with backend='numpy')")
-    return R
+    """``[r_d, r_d', ..., r_d^(r)]`` at every sample time, from ``ref.derivatives`` as the
+    numpy loop takes them (any :class:`~smclab.reference.Reference`, a function of t too)."""
+    return np.array([ref.derivatives(tk, r) for tk in t.tolist()], dtype=float)
 
 
 def _disturbance(d, N):

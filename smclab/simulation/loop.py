@@ -71,11 +71,12 @@ def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
         ``"numpy"``: the reference simulator, vectorised over the runs.
         ``"numba"``: the same loop compiled (:mod:`smclab.compiled`), one run
         after the other, for FOSMC, STA, SSTA, ISMC, FTSMC and PolePlacement on
-        a plant model's canonical form; references ``Constant``, ``Piecewise``
-        or ``Sinusoid``; a disturbance that is a number, one per run or
+        a plant model's canonical form; any reference (tabulated at the sample
+        times before the loop); a disturbance that is a number, one per run or
         :class:`smclab.disturbances.Sinusoid`; ``state_disturbance`` an array;
-        the sensors of :mod:`smclab.sensors`. Anything else (a Python function
-        of ``t``, the cascade form) is refused with a ValueError that says so.
+        the sensors of :mod:`smclab.sensors`. Anything else (a disturbance that
+        is a Python function of ``t``, the cascade form) is refused with a
+        ValueError that says so.
         ``progress`` shows nothing with it.
 
     Returns
