@@ -5,7 +5,7 @@ dropdown of the four laws of Table 5.1 (the reading that is Hurwitz), one
 slider per gain of the chosen law, and sliders for the sample period, the
 matched disturbance ``delta(t) = offset + amplitude sin(2 t)``, the input
 saturation and the ball's starting position. Every change runs the ball and beam with
-``simulate(..., backend="numba")`` (a 20 s run takes a few milliseconds once
+``simulate(..., backend="numba")`` (a 15 s run takes a few milliseconds once
 compiled) and redraws position, beam angle, sigma and u with the key metrics.
 Sliders report on release (``continuous_update=False``), so a drag costs one
 run. Gains outside the Hurwitz region are accepted (``strict=False``): the
@@ -55,13 +55,14 @@ class Explorer:
         The law shown first.
     setting : {"simulation", "implementation"}
         Which rows of Table 5.1 give the starting gains.
-    t_final : float
-        Length of each run (s).
+    t_final : float, optional
+        Length of each run (s); default the set-point scenario's, the horizon of
+        the energy J (5.51).
     x0, reference : optional
         Initial state and set point; default the set-point scenario of ``data/``.
     """
 
-    def __init__(self, law="ISMC", setting="simulation", t_final=20.0, x0=None, reference=None):
+    def __init__(self, law="ISMC", setting="simulation", t_final=None, x0=None, reference=None):
         import ipywidgets as w
 
         self.rows = table_5_1(setting)
@@ -70,7 +71,7 @@ class Explorer:
         sp = scenario("set_point")
         self.x0 = np.asarray(sp["x0"] if x0 is None else x0, dtype=float)
         self.reference = float(sp["r_d"] if reference is None else reference)
-        self.t_final = float(t_final)
+        self.t_final = float(sp["t_final"] if t_final is None else t_final)
         self.plant = BallBeam()
         self.result = None
         style = {"description_width": "100px"}
@@ -207,7 +208,7 @@ def _without_frontend():
     return kernel is not None and not getattr(kernel, "_allow_stdin", True)
 
 
-def explore(law="ISMC", setting="simulation", t_final=20.0, x0=None, reference=None):
+def explore(law="ISMC", setting="simulation", t_final=None, x0=None, reference=None):
     """A live explorer of a law of Table 5.1 on the ball and beam (see :class:`Explorer`).
 
     Returns
