@@ -146,6 +146,10 @@ def plot_comparison(results, signal="y", *, reference=True, tlim=None, zoom=None
     if figsize is None:
         figsize = (9.0, 2.6 * (nrows + 1))
     fig, ax = plt.subplot_mosaic(grid, figsize=figsize, layout="constrained", empty_sentinel=".")
+    panels = [ax[label] for label in labels]
+    for axis in panels[1:]:          # shared before drawing: the limits hold every panel's data
+        axis.sharex(panels[0])
+        axis.sharey(panels[0])
     first = results[labels[0]]
     styles = styles or {}
 
@@ -178,18 +182,9 @@ def plot_comparison(results, signal="y", *, reference=True, tlim=None, zoom=None
     if zoom is not None:
         finish(ax["zoom"], zoom, legend=False)
         ax["zoom"].set_title(f"zoom {zoom[0]:g}-{zoom[1]:g} s")
-    panels = [ax[label] for label in labels]
     for label, axis in zip(labels, panels):
         finish(axis, tlim, legend=False)
         axis.set_title(label)
-        if axis is not panels[0]:
-            axis.sharex(panels[0])
-            axis.sharey(panels[0])
-    # sharing after drawing keeps the first panel's limits: rescale over every panel's data
-    for axis in panels:
-        axis.relim()
-    panels[0].autoscale(True)
-    panels[0].autoscale_view()
     if tlim is not None:
         panels[0].set_xlim(*tlim)
     if title:
