@@ -43,20 +43,17 @@ def rng():
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     """``quick_run(notebook, parameters)``: the notebook executed by ``smclab report``'s
-    runner with short parameters (once per test module and notebook), its JSON results."""
+    runner with short parameters, its JSON results (each chapter's module-scoped
+    ``quick_results`` fixture calls it once)."""
     import json
 
     from smclab import report as rp
 
-    done = {}
-
     def run(notebook, parameters):
-        if notebook not in done:
-            out = tmp_path_factory.mktemp(notebook.stem)
-            result = rp.run_notebook(notebook, out, parameters, progress=False)
-            assert result.status == "ok", result.error
-            done[notebook] = json.loads((out / f"{notebook.stem}.json").read_text())
-        return done[notebook]
+        out = tmp_path_factory.mktemp(notebook.stem)
+        result = rp.run_notebook(notebook, out, parameters, progress=False)
+        assert result.status == "ok", result.error
+        return json.loads((out / f"{notebook.stem}.json").read_text())
     return run
 
 
