@@ -228,9 +228,10 @@ class CollocatedPFL(_PFL):
 
     Notes
     -----
-    The thesis' (2.4) multiplies the bias term by the Schur complement as
-    well, ``(m22 - m21 m12 / m11)(tau + h2 - m21 h1 / m11)``; with it ``q2''``
-    is not ``tau`` unless the bias vanishes.
+    The thesis' (2.4), ``rho = (m22 - m21 m12 / m11)(tau + h2 - m21 h1 / m11)``
+    with its ``rho`` the torque and its ``tau`` the new input (here the torque
+    and ``v``), multiplies the bias term by the Schur complement as well; with
+    it ``q2''`` is not the new input unless the bias vanishes (E51).
     """
 
     name = "PFL (collocated)"
