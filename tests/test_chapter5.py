@@ -13,12 +13,40 @@ from smclab import metrics
 from smclab import report as rp
 from smclab.data import errata
 from smclab.gains import table_5_1
-from smclab.sensors import GaussianNoise
+from smclab.data import scenario
+from smclab.sensors import GaussianNoise, rig_sensor
+from smclab.stable import ulp_ensemble
 from helpers import euler_lagrange
 
 ROOT = Path(__file__).resolve().parents[1]
 NB = ROOT / "notebooks" / "05_comparative_study.ipynb"
 LAWS = ("FOSMC", "STA", "ISMC", "FTSMC")
+
+
+# -- the twin's figures that the notebook prints after "≈" (chaotic: nbval does not compare them) --
+def test_the_twin_ftsmc_with_the_robust_differentiator_settles_and_then_chatters_chaotically():
+    """Notebook 05, section 3: FTSMC on the twin (implementation row, robust differentiator)
+    settles in about 6 s on every run of the ensemble; its steady state differs from run to
+    run (so the notebook marks it "≈"), within these tolerances of the committed figures
+    (0.30 mm, 4.4e3 1/s, 13, 5): below the 1 mm resolution, and switching between the
+    +-10 limits at a good part of the 2 ms samples (2 u_max / Ts = 1e4 1/s at every one)."""
+    rig = scenario("rig")
+    law = table_5_1("implementation")["FTSMC"].make_law(reference=rig["r_d"])
+    sensor = rig_sensor("levant", Ts=rig["Ts"], resolution=rig["position_resolution"], L=(0.5, 1.0))
+    res = smclab.simulate(smclab.BallBeam(), law, ulp_ensemble(rig["x0"]), 30.0, Ts=rig["Ts"], sensor=sensor,
+                          u_max=10.0, disturbance=lambda t: 0.1 + 0.2 * np.sin(2.0 * t))
+    assert all(s.ok for s in res.status)
+    band = 2 * rig["position_resolution"] / abs(rig["r_d"] - rig["x0"][0])
+    steady = res.t >= res.t[-1] - 5.0
+    settle = metrics.settling_time(res.t, res.y, rig["r_d"], band=band)
+    error = metrics.steady_state_error(res.t, res.y, rig["r_d"], window=5.0)
+    chatter = metrics.chattering_index(res.t, res.u, window=5.0)
+    sigma = np.max(np.abs(res.sigma[:, steady]), axis=1)
+    assert np.all((5.5 < settle) & (settle < 6.5))
+    assert np.all(error < rig["position_resolution"]) and np.median(error) == pytest.approx(0.30e-3, rel=0.3)
+    assert np.all((0.25e4 < chatter) & (chatter < 1e4)) and np.median(chatter) == pytest.approx(4.4e3, rel=0.2)
+    assert np.median(sigma) == pytest.approx(5.0, rel=0.4)
+    assert np.ptp(chatter) > 0.02 * np.median(chatter)          # chaotic indeed: the runs disagree
 
 
 # -- the energy criterion (5.51) and the chattering frequency ----------------------------
