@@ -35,21 +35,22 @@ NOTEBOOKS = ROOT / "notebooks"
 NUDGE = '''\
 import sys as _sys
 import numpy as _np
-import smclab.simulation.loop as _loop
+import smclab as _smclab
 
-_simulate = _loop.simulate
+_simulate = _smclab.simulate
 
 
 def _nudged(plant, law, x0, *args, **kwargs):
-    x0 = _np.array(x0, dtype=float)
-    x0 = _np.nextafter(x0, 0.0)                 # zeros stay zero
+    x0 = _np.nextafter(_np.asarray(x0, dtype=float), 0.0)     # zeros stay zero
     return _simulate(plant, law, x0, *args, **kwargs)
 
 
+# where simulate is defined (so that modules imported later take the nudged one) and every
+# smclab module that has already imported it
+_sys.modules[_simulate.__module__].simulate = _nudged
 for _name, _module in list(_sys.modules.items()):
     if _name.split(".")[0] == "smclab" and getattr(_module, "simulate", None) is _simulate:
         _module.simulate = _nudged
-import smclab as _smclab
 _smclab.simulate = _nudged
 '''
 
