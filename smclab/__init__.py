@@ -36,13 +36,13 @@ _EXPORTS = {
     "ISMC": "laws", "FTSMC": "laws", "PolePlacement": "laws", "place_gains": "laws",
     "chain_of_integrators": "laws", "CascadeISMC": "laws", "CascadeModel": "laws",
     "Constant": "reference", "Piecewise": "reference", "Sinusoid": "reference",
-    "simulate": "simulation", "SimulationResult": "simulation", "RunStatus": "simulation",
+    "simulate": "simulator", "SimulationResult": "simulation", "RunStatus": "simulation",
     "SimulationError": "simulation",
 }
 #: Submodules reachable as attributes of the package (``smclab.metrics``, ...).
 _SUBMODULES = ("animation", "compiled", "data", "disturbances", "explorer", "gains", "laws",
                "metrics", "models", "normal_form", "params", "phase", "plots", "reference",
-               "report", "sensors", "simulation", "validation")
+               "report", "sensors", "simulation", "simulator", "validation")
 
 __all__ = [
     "BallBeam", "Pendulum", "InertiaWheelPendulum", "Integrator", "Model",
@@ -80,4 +80,5 @@ if TYPE_CHECKING:  # what the names are, for type checkers and IDEs
     from .normal_form import CanonicalForm, NormalForm
     from .params import BallBeamParams, InertiaWheelParams, PendulumParams
     from .reference import Constant, Piecewise, Sinusoid
-    from .simulation import RunStatus, SimulationError, SimulationResult, simulate
+    from .simulation import RunStatus, SimulationError, SimulationResult
+    from .simulator import simulate

@@ -151,7 +151,7 @@ class Explorer:
 
     def simulate(self):
         """The run the widgets describe, with the compiled backend."""
-        from .simulation import simulate
+        from .simulator import simulate
         d = Sinusoid(self.d_amplitude.value, 2.0, offset=self.d_offset.value)
         u_max = self.u_max.value or None
         x0 = self.x0.copy()

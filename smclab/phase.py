@@ -31,7 +31,8 @@ import numpy as np
 from . import validation
 from .laws.super_twisting import SmoothSuperTwisting, SuperTwisting
 from .models.integrator import Integrator
-from .simulation import SimulationResult, simulate
+from .simulation import SimulationResult
+from .simulator import simulate
 
 __all__ = ["PlaneRuns", "simulate_plane", "convergence_time", "vector_field",
            "STALyapunov", "sta_lyapunov", "sta_time_bound", "terminal_solution",

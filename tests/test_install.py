@@ -172,7 +172,7 @@ for name in names:
     module = importlib.import_module(name)
     parent, _, leaf = name.rpartition(".")
     assert isinstance(module, types.ModuleType) and getattr(sys.modules[parent], leaf) is module, name
-assert isinstance(smclab.simulate, types.FunctionType) and smclab.simulate.__module__ == "smclab.simulation.loop"
+assert isinstance(smclab.simulate, types.FunctionType) and smclab.simulate.__module__ == "smclab.simulator"
 print(len(names))
 """
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT.parent)

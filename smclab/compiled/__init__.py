@@ -12,6 +12,6 @@ from the models' sympy forms and the laws' own functions
 Importing this package does not import numba; the first compiled simulation does.
 """
 
-from .runner import simulate_compiled, SUPPORTED
+from .runner import SUPPORTED, run_compiled
 
-__all__ = ["simulate_compiled", "SUPPORTED"]
+__all__ = ["run_compiled", "SUPPORTED"]

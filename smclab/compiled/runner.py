@@ -7,11 +7,12 @@ import numpy as np
 from .. import disturbances
 from ..models.base import Model
 from ..normal_form import NormalForm
-from ..simulation.result import RunStatus, SimulationResult
+from ..simulation.result import (STOP_CODES, RunStatus, diverged_reason, make_result,
+                                 singular_reason)
 from . import codegen
 from .cache import load_module
 
-__all__ = ["simulate_compiled", "SUPPORTED"]
+__all__ = ["run_compiled", "SUPPORTED"]
 
 #: The laws with a kernel, by class name (what the error messages list).
 SUPPORTED = ("FOSMC", "SuperTwisting", "SmoothSuperTwisting (integrate_output=False)", "ISMC",
@@ -19,12 +20,20 @@ SUPPORTED = ("FOSMC", "SuperTwisting", "SmoothSuperTwisting (integrate_output=Fa
 
 _OWNER = "simulate(backend='numba')"
 _SOURCES = {}     # structure key -> generated source, so that sympy prints it once per process
-_CODES = {0: "ok", 1: "diverged", 2: "left domain", 3: "singular"}
 
 
-def simulate_compiled(plan, disturbance, state_disturbance, sensor):
-    """Run `plan` compiled; the raw `disturbance`, `state_disturbance` and `sensor` arguments
-    of :func:`smclab.simulate` say which compiled form they take.
+def run_compiled(plan):
+    """The compiled backend: the runs of `plan` one after the other, in generated code.
+
+    Parameters
+    ----------
+    plan : Plan
+        The checked arguments of :func:`smclab.simulate`; its disturbances and
+        sensor are data, which say which compiled form they take.
+
+    Returns
+    -------
+    SimulationResult
 
     Raises
     ------
@@ -34,6 +43,7 @@ def simulate_compiled(plan, disturbance, state_disturbance, sensor):
         saying what is supported.
     """
     law, plant, model = plan.law, plan.plant, plan.model
+    disturbance, state_disturbance, sensor = plan.disturbance, plan.state_disturbance, plan.sensor
     kernel = _kernel(law)
     nf = _normal_form(model)
     N = plan.n_runs
@@ -165,8 +175,6 @@ def _constraints_key(plant):
 
 def _result(plan, out, code, k_stop, x_stop, v_stop, has_d, stages):
     """The :class:`SimulationResult` the numpy loop would return, from the compiled buffers."""
-    from ..simulation.loop import diverged_reason, singular_reason
-
     single, Ts, t0 = plan.single, plan.Ts, plan.t0
 
     def shaped(a, state_axis):
@@ -196,20 +204,16 @@ def _result(plan, out, code, k_stop, x_stop, v_stop, has_d, stages):
                 violated = plant.domain_violations(x if single else x[:, None])
                 constraint, _, value = violated[0]
                 reason = constraint.message(np.asarray(value).reshape(-1)[0])
-        statuses.append(RunStatus(_CODES[c], float(when), reason))
+        statuses.append(RunStatus(STOP_CODES[c], float(when), reason))
     every = plan.record_every
     n_rec = out["out_u"].shape[1]
     t_rec = plan.t0 + plan.Ts * every * np.arange(n_rec)
     law_states = {name: shaped(out["out_law"][j], False)
                   for j, name in enumerate(plan.law.state_names)}
-    return SimulationResult(
-        t=t_rec, x=shaped(out["out_x"], True), u=shaped(out["out_u"], False),
-        sigma=shaped(out["out_sigma"], False),
+    return make_result(
+        plan, t_rec, shaped(out["out_x"], True), shaped(out["out_u"], False),
+        shaped(out["out_sigma"], False), law_states, statuses[0] if single else statuses,
         measured_xi=shaped(out["out_xi"], True) if stages else None,
-        controller_model=plan.model,
-        reference=np.asarray(plan.law.reference(t_rec), dtype=float) + np.zeros(n_rec),
-        disturbance=shaped(out["out_d"], False) if has_d else None, law_states=law_states,
-        status=statuses[0] if single else statuses, plant=plan.plant, law=plan.law, Ts=Ts,
-        record_every=every,
+        disturbance=shaped(out["out_d"], False) if has_d else None,
         u_energy=shaped(out["out_energy"], False) if every > 1 else None,
         u_variation=shaped(out["out_var"], False) if every > 1 else None)

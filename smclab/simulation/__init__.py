@@ -22,12 +22,16 @@ The rooms, one job each:
 * :mod:`~smclab.simulation.recorder` - the recorded samples, NaN after a run
   stops, and the sums that need every sample
   (:class:`~smclab.simulation.recorder.Recorder`);
-* :mod:`~smclab.simulation.loop` - :func:`simulate`, the loop itself;
+* :mod:`~smclab.simulation.loop` - the numpy backend, the loop itself
+  (the compiled one is :mod:`smclab.compiled`);
 * :mod:`~smclab.simulation.result` - what comes back
-  (:class:`SimulationResult`, :class:`RunStatus`).
+  (:class:`SimulationResult`, :class:`RunStatus`), how both backends word a
+  stopped run's reason and build the result.
+
+:func:`smclab.simulate` (:mod:`smclab.simulator`) checks the arguments into a
+plan and looks the backend up in its table.
 """
 
-from .loop import simulate
 from .result import RunStatus, SimulationError, SimulationResult
 
-__all__ = ["simulate", "SimulationResult", "RunStatus", "SimulationError"]
+__all__ = ["SimulationResult", "RunStatus", "SimulationError"]

@@ -1,109 +1,30 @@
-"""The sampled-data loop: :func:`simulate` and the working state of the active runs."""
+"""The numpy backend of :func:`smclab.simulate`: the sampled-data loop over all runs at once."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .. import validation
-from .plan import make_plan
 from .recorder import Recorder
-from .result import SimulationResult
+from .result import diverged_reason, make_result, singular_reason
 from .tracker import RunTracker
 
-__all__ = ["simulate"]
+__all__ = ["run_numpy"]
 
 
-def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
-             controller_model=None, sensor=None, u_max=None, record_every=1, t0=0.0,
-             divergence_bound=1e6, gamma_min=None, progress=False, raise_on_failure=False,
-             state_disturbance=None, backend="numpy"):
-    """Simulate a sampled-data sliding-mode loop, one run or a batch.
+def run_numpy(plan):
+    """The numpy backend: every run of `plan` at once, vectorised over the runs.
 
     Parameters
     ----------
-    plant : Model
-        The plant, with the parameters it really has.
-    law : Law
-        The control law. Its internal states start from the first
-        measurement at ``t0``; the law object itself is not modified.
-    x0 : array_like
-        Initial state, shape ``(n,)`` for one run or ``(n, N)`` for N runs.
-    t_final : float
-        Length of the simulation (s), a whole number of sample periods.
-    Ts : float, default 1e-3
-        Controller sample period (s).
-    substeps : int, default 1
-        RK4 steps per sample period.
-    disturbance : float, array or callable, optional
-        Matched input disturbance ``delta`` added to the held input:
-        a number, an array of shape ``(N,)``, or ``delta(t)`` returning either.
-    controller_model : Model or CascadeModel, optional
-        The model whose canonical form the controller uses; default the
-        plant. Pass a nominal model to study a perturbed plant.
-    sensor : Sensor, optional
-        Measurement model with ``initial_state(t, x)`` and ``measure(t, state,
-        x)`` (see :mod:`smclab.sensors`), built for the sample period ``Ts``;
-        default: exact state.
-    u_max : float, optional
-        Actuator saturation ``|u| <= u_max``.
-    record_every : int, default 1
-        Record every m-th sample (must divide the number of samples). The
-        energy and the total variation of the input are still summed at every
-        sample (see :class:`SimulationResult`).
-    t0 : float, default 0
-    divergence_bound : float, default 1e6
-        A state component beyond it in magnitude counts as divergence.
-    gamma_min : float, optional
-        The controller's canonical form counts as singular (``cos(beta) = 0``
-        for the ball and beam) where ``|gamma| < gamma_min``; default
-        ``1e-6 |gamma|`` at the first sample.
-    progress : bool, default False
-        Show a tqdm progress bar.
-    raise_on_failure : bool, default False
-        Raise :class:`SimulationError` if a run is stopped.
-    state_disturbance : array or callable, optional
-        A term ``w(t)`` added to the plant's state derivatives,
-        ``x' = f(x, u + delta) + w(t)``: where it does not enter through the
-        input it is unmatched (for the ball and beam, a force ``F`` on the ball
-        is ``w = (0, F / (m T4), 0, 0)``). An array of shape ``(n,)`` (every
-        run) or ``(n, N)`` (one column per run), or ``w(t)`` returning either.
-    backend : {"numpy", "numba"}, default "numpy"
-        ``"numpy"``: the reference simulator, vectorised over the runs.
-        ``"numba"``: the same loop compiled (:mod:`smclab.compiled`), one run
-        after the other, for FOSMC, STA, SSTA, ISMC, FTSMC and PolePlacement on
-        a plant model's canonical form; any reference (tabulated at the sample
-        times before the loop); a disturbance that is a number, one per run or
-        :class:`smclab.disturbances.Sinusoid`; ``state_disturbance`` an array;
-        the sensors of :mod:`smclab.sensors`. Anything else (a disturbance that
-        is a Python function of ``t``, the cascade form) is refused with a
-        ValueError that says so.
-        ``progress`` shows nothing with it.
+    plan : Plan
+        The checked arguments of :func:`smclab.simulate`.
 
     Returns
     -------
     SimulationResult
-
-    Examples
-    --------
-    >>> import smclab
-    >>> from smclab.gains import gain_set
-    >>> law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=0.22)
-    >>> res = smclab.simulate(smclab.BallBeam(), law, [0.4, 0, 0, 0], 15.0, Ts=1e-3)
-    >>> res.status.ok, round(float(res.x[0, -1]), 3)
-    (True, 0.22)
     """
-    validation.one_of("simulate", "backend", backend, ("numpy", "numba"))
-    plan = make_plan(plant, law, x0, t_final, Ts, substeps=substeps, disturbance=disturbance,
-                     controller_model=controller_model, sensor=sensor, u_max=u_max,
-                     record_every=record_every, t0=t0, divergence_bound=divergence_bound,
-                     gamma_min=gamma_min, progress=progress, raise_on_failure=raise_on_failure,
-                     state_disturbance=state_disturbance)
-    if backend == "numba":
-        from ..compiled import simulate_compiled
-        result = simulate_compiled(plan, disturbance, state_disturbance, sensor)
-        return result.check() if plan.raise_on_failure else result
     run = _Runs(plan)
-    bar = _progress_bar(plan, f"{type(plant).__name__} + {law.name}")
+    bar = _progress_bar(plan, f"{type(plan.plant).__name__} + {plan.law.name}")
     with np.errstate(all="ignore"):
         u, rates = run.first_sample()
         for k in range(1, plan.n_steps + 1):
@@ -114,8 +35,7 @@ def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
                 bar.update()
     if bar is not None:
         bar.close()
-    result = run.result()
-    return result.check() if plan.raise_on_failure else result
+    return run.result()
 
 
 class _Runs:
@@ -132,8 +52,10 @@ class _Runs:
         self.x = plan.x0
         self.plant, self.model = plan.plant, plan.model
         self.form_of = plan.model.normal_form.evaluate
-        self.disturbance = plan.disturbance
-        self.rhs = _plus(plan.plant.rhs, plan.state_disturbance)
+        self._delta = _as_function(plan.disturbance)
+        self._w = _as_function(plan.state_disturbance)
+        self.disturbance = self._delta
+        self.rhs = _plus(plan.plant.rhs, self._w)
         self.rk4 = _RK4()
         self.sensor_state = self.law_state = self.recorder = self.gamma_min = None
 
@@ -257,20 +179,16 @@ class _Runs:
         self.model = self.plant if self.plan.model is self.plan.plant else self.model.take(keep)
         self.form_of = self.model.normal_form.evaluate
         if self.disturbance is not None:
-            self.disturbance = _per_run(self.plan.disturbance, self.tracker.index)
-        w = self.plan.state_disturbance
+            self.disturbance = _per_run(self._delta, self.tracker.index)
+        w = self._w
         self.rhs = _plus(self.plant.rhs, None if w is None else _per_run(w, self.tracker.index, 2))
 
     def result(self):
-        plan, rec = self.plan, self.recorder
-        a = rec.arrays()
-        n_rec = rec.t.size
-        return SimulationResult(
-            t=rec.t, x=a["x"], u=a["u"], sigma=a["sigma"], measured_xi=a.get("xi"),
-            controller_model=plan.model,
-            reference=np.asarray(plan.law.reference(rec.t), dtype=float) + np.zeros(n_rec),
-            disturbance=a.get("d"), law_states=a["law_states"], status=self.tracker.status,
-            plant=plan.plant, law=plan.law, Ts=plan.Ts, record_every=plan.record_every,
+        """The :class:`~smclab.simulation.result.SimulationResult` of the runs."""
+        a = self.recorder.arrays()
+        return make_result(
+            self.plan, self.recorder.t, a["x"], a["u"], a["sigma"], a["law_states"],
+            self.tracker.status, measured_xi=a.get("xi"), disturbance=a.get("d"),
             u_energy=a.get("u_energy"), u_variation=a.get("u_variation"))
 
 
@@ -312,6 +230,13 @@ def _take(state, keep):
     return state
 
 
+def _as_function(value):
+    """A plan's signal (None, a value, or a function of t) as a function of t, or None."""
+    if value is None or callable(value):
+        return value
+    return lambda t: value
+
+
 def _per_run(disturbance, index, per_run_ndim=1):
     """The disturbance of the runs `index` of the batch.
 
@@ -336,17 +261,6 @@ def _plus(rhs, w):
         dx += value if value.ndim == dx.ndim else value.reshape(value.shape + (1,) * (dx.ndim - 1))
         return dx
     return disturbed
-
-
-def singular_reason(gamma, u):
-    """Why a run stopped at a singular canonical form (both backends' wording)."""
-    return f"the controller's canonical form is singular (gamma = {gamma:.3g}, u = {u:.3g})"
-
-
-def diverged_reason(plant, x, bound):
-    """Why a run whose state `x` (one run's) left ``|x| < bound`` stopped."""
-    j = int(np.argmax(~(np.abs(x) < bound)))
-    return f"state {plant.state_names[j]} = {x[j]:.4g} (|x| must stay below {bound:g})"
 
 
 def _at(value, i):

@@ -35,11 +35,14 @@ class Plan:
     divergence_bound : float
     gamma_min : float or None
         None: ``1e-6 min |gamma|`` at the first sample.
-    disturbance : callable or None
-        ``delta(t)``, returning a number or one value per run.
-    state_disturbance : callable or None
-        ``w(t)``, returning shape ``(n,)`` or ``(n, N)``: added to the plant's
-        state derivatives.
+    disturbance : None, ndarray, Sinusoid or callable
+        The matched disturbance ``delta`` as given: a value (a number or one
+        per run, as a float array), a :class:`~smclab.disturbances.Sinusoid`
+        (data that either backend reads) or any function of t (the numpy
+        backend only).
+    state_disturbance : None, ndarray or callable
+        ``w``, added to the plant's state derivatives: a float array of shape
+        ``(n,)`` or ``(n, N)``, or a function of t returning either.
     sensor : object or None
     progress, raise_on_failure : bool
     """
@@ -165,14 +168,15 @@ def _state_disturbance(w, x_shape):
 
 
 def _time_function(value, name, shapes, rule, finite=False):
-    """``value`` as a function of t (a constant becomes one), probed at t = 0 against `shapes`."""
+    """``value`` (a constant as a float array, a function of t as it is), its value at t = 0
+    checked against `shapes`."""
     if value is None:
         return None
-    fn = value if callable(value) else (lambda t, v=np.asarray(value, dtype=float): v)
-    probe = np.asarray(fn(0.0), dtype=float)
+    value = value if callable(value) else np.asarray(value, dtype=float)
+    probe = np.asarray(value(0.0) if callable(value) else value, dtype=float)
     if probe.shape not in shapes or (finite and not np.all(np.isfinite(probe))):
         raise ValueError(f"simulate: {name} must be {rule}, got shape {probe.shape}")
-    return fn
+    return value
 
 
 def _sensor(sensor, Ts):

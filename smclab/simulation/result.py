@@ -7,7 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["RunStatus", "SimulationError", "SimulationResult", "record_every_of"]
+__all__ = ["RunStatus", "SimulationError", "SimulationResult", "record_every_of", "STOP_CODES",
+           "singular_reason", "diverged_reason", "make_result"]
+
+#: The :attr:`RunStatus.code` of each way a run can end; both backends number them so.
+STOP_CODES = ("ok", "diverged", "left domain", "singular")
 
 
 class SimulationError(RuntimeError):
@@ -249,6 +253,72 @@ class SimulationResult:
         return (f"<SimulationResult {type(self.plant).__name__} + {self.law.name}, {runs}, "
                 f"t = {self.t[0]:g}..{self.t[-1]:g} s, Ts = {self.Ts:g} s: "
                 f"{self.summary()}>")
+
+
+def singular_reason(gamma, u):
+    """Why a run stopped at a singular canonical form.
+
+    Parameters
+    ----------
+    gamma, u : float
+        The run's ``gamma`` and input at the sample where it stopped.
+
+    Returns
+    -------
+    str
+    """
+    return f"the controller's canonical form is singular (gamma = {gamma:.3g}, u = {u:.3g})"
+
+
+def diverged_reason(plant, x, bound):
+    """Why a run whose state left ``|x| < bound`` stopped.
+
+    Parameters
+    ----------
+    plant : Model
+        The plant (for its state names).
+    x : ndarray, shape (n,)
+        The run's state where it stopped.
+    bound : float
+        The divergence bound.
+
+    Returns
+    -------
+    str
+    """
+    j = int(np.argmax(~(np.abs(x) < bound)))
+    return f"state {plant.state_names[j]} = {x[j]:.4g} (|x| must stay below {bound:g})"
+
+
+def make_result(plan, t, x, u, sigma, law_states, status, *, measured_xi=None,
+                disturbance=None, u_energy=None, u_variation=None):
+    """The :class:`SimulationResult` of `plan` from the recorded arrays (either backend's).
+
+    Parameters
+    ----------
+    plan : Plan
+        What was simulated.
+    t : ndarray
+        The recorded sample times.
+    x, u, sigma : ndarray
+        The recorded signals, shaped as :class:`SimulationResult` says.
+    law_states : dict of str -> ndarray
+        The law's internal states at the recorded samples.
+    status : RunStatus or list of RunStatus
+        One per run.
+    measured_xi, disturbance, u_energy, u_variation : ndarray, optional
+        See :class:`SimulationResult`.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    reference = np.asarray(plan.law.reference(t), dtype=float) + np.zeros(t.size)
+    return SimulationResult(
+        t=t, x=x, u=u, sigma=sigma, measured_xi=measured_xi, controller_model=plan.model,
+        reference=reference, disturbance=disturbance, law_states=law_states, status=status,
+        plant=plan.plant, law=plan.law, Ts=plan.Ts, record_every=plan.record_every,
+        u_energy=u_energy, u_variation=u_variation)
 
 
 def _xi_of(model, x):
