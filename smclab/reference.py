@@ -17,13 +17,52 @@ import numpy as np
 from . import validation
 
 __all__ = ["Reference", "Constant", "Piecewise", "Sinusoid", "FunctionReference",
-           "as_reference"]
+           "as_reference", "sinusoid"]
+
+
+def sinusoid(t, amplitude, omega, offset, phase):
+    """``offset + amplitude sin(omega t + phase)``, the formula of :class:`Sinusoid`.
+
+    For arrays (all samples or all runs) or numbers (one); the compiled
+    backend compiles this function for a sinusoidal disturbance.
+
+    Parameters
+    ----------
+    t : float or ndarray
+        Time(s).
+    amplitude, omega, offset, phase : float or ndarray
+        The sinusoid's values (one per run of a batch, if arrays).
+
+    Returns
+    -------
+    float or ndarray
+    """
+    return offset + amplitude * np.sin(omega * t + phase)
 
 
 class Reference:
-    """Base class: ``derivatives(t, n)`` returns ``[r, r', ..., r^(n)]``."""
+    """Base class: ``derivatives(t, n)`` returns ``[r, r', ..., r^(n)]``.
+
+    ``t`` is one time (a list of ``n + 1`` numbers comes back) or an array of
+    times, for which a subclass answers with one array call: an array of shape
+    ``(n + 1, t.size)``, what the compiled backend tabulates before its loop.
+    """
 
     def derivatives(self, t, n):
+        """``[r, r', ..., r^(n)]`` at time(s) `t`.
+
+        Parameters
+        ----------
+        t : float or ndarray
+            One time, or a 1-D array of times.
+        n : int
+            The highest derivative.
+
+        Returns
+        -------
+        list of float or ndarray
+            ``n + 1`` numbers for one time; shape ``(n + 1, t.size)`` for an array.
+        """
         raise NotImplementedError
 
     def __call__(self, t):
@@ -31,17 +70,32 @@ class Reference:
         t = np.asarray(t, dtype=float)
         if t.ndim == 0:
             return self.derivatives(float(t), 0)[0]
-        return np.array([self.derivatives(float(ti), 0)[0] for ti in t])
+        return np.asarray(self.derivatives(t.reshape(-1), 0)[0]).reshape(t.shape)
+
+
+def _zeros_above(value, t, n):
+    """``[value, 0, ..., 0]`` (n zeros) at time(s) `t`: a list, or ``(n + 1, t.size)``."""
+    if np.ndim(t) == 0:
+        return [value] + [0.0] * n
+    out = np.zeros((n + 1, np.size(t)))
+    out[0] = value
+    return out
 
 
 class Constant(Reference):
-    """A set point ``r_d(t) = value``."""
+    """A set point ``r_d(t) = value``.
+
+    Parameters
+    ----------
+    value : float
+        The set point, finite.
+    """
 
     def __init__(self, value):
         self.value = validation.scalar("Constant", "value", value, rule="finite")
 
     def derivatives(self, t, n):
-        return [self.value] + [0.0] * n
+        return _zeros_above(self.value, t, n)
 
     def __call__(self, t):
         return np.full(np.shape(t), self.value) if np.ndim(t) else self.value
@@ -78,7 +132,8 @@ class Piecewise(Reference):
         return np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, None)
 
     def derivatives(self, t, n):
-        return [float(self.levels[self._index(t)])] + [0.0] * n
+        level = self.levels[self._index(t)]
+        return _zeros_above(float(level) if np.ndim(t) == 0 else level, t, n)
 
     def __call__(self, t):
         return self.levels[self._index(np.asarray(t, dtype=float))]
@@ -88,14 +143,57 @@ class Piecewise(Reference):
 
 
 class Sinusoid(Reference):
-    """``r_d(t) = offset + amplitude sin(omega t + phase)`` with exact derivatives."""
+    """``offset + amplitude sin(omega t + phase)``: a reference with exact derivatives, or a
+    matched disturbance.
+
+    As a disturbance (``simulate(..., disturbance=Sinusoid(...))``) it is data
+    that both backends read, and each value may be one per run of a batch; as
+    a reference its values are numbers.
+
+    Parameters
+    ----------
+    amplitude, omega : float or array_like of shape (N,)
+    offset, phase : float or array_like of shape (N,), default 0
+        Finite; one value for every run, or (a disturbance) one per run.
+
+    Raises
+    ------
+    ValueError
+        If a value is not finite or not a number or a 1-D array.
+
+    Examples
+    --------
+    >>> d = Sinusoid(0.5, 2.0, offset=0.3)
+    >>> round(float(d(0.0)), 6)
+    0.3
+    """
 
     def __init__(self, amplitude, omega, offset=0.0, phase=0.0):
         for name, value in (("amplitude", amplitude), ("omega", omega), ("offset", offset),
                             ("phase", phase)):
-            setattr(self, name, validation.scalar("Sinusoid", name, value, rule="finite"))
+            v = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+            if v is None or v.ndim > 1 or not np.all(np.isfinite(v)):
+                raise ValueError(f"Sinusoid: {name} = {value!r} must be a finite number or a "
+                                 "1-D array of finite numbers (one per run)")
+            setattr(self, name, v if v.ndim else float(v))
+
+    @property
+    def per_run(self) -> bool:
+        """Whether some value is one per run (an array): a disturbance, not a reference."""
+        return any(np.ndim(v) for v in self.values())
+
+    def values(self):
+        """``(amplitude, omega, offset, phase)``."""
+        return self.amplitude, self.omega, self.offset, self.phase
 
     def derivatives(self, t, n):
+        if np.ndim(t):
+            arg = self.omega * np.asarray(t, dtype=float) + self.phase
+            out = np.empty((n + 1, arg.size))
+            out[0] = self.offset + self.amplitude * np.sin(arg)
+            for k in range(1, n + 1):
+                out[k] = self.amplitude * self.omega ** k * np.sin(arg + k * math.pi / 2)
+            return out
         arg = self.omega * t + self.phase
         out = [self.offset + self.amplitude * math.sin(arg)]
         for k in range(1, n + 1):
@@ -103,15 +201,25 @@ class Sinusoid(Reference):
         return out
 
     def __call__(self, t):
-        return self.offset + self.amplitude * np.sin(self.omega * np.asarray(t) + self.phase)
+        return sinusoid(t, *self.values())
 
     def __repr__(self):
+        if self.per_run:
+            return (f"Sinusoid(amplitude={self.amplitude!r}, omega={self.omega!r}, "
+                    f"offset={self.offset!r}, phase={self.phase!r})")
         return (f"Sinusoid(amplitude={self.amplitude:g}, omega={self.omega:g}, "
                 f"offset={self.offset:g}, phase={self.phase:g})")
 
 
 class FunctionReference(Reference):
-    """A function of time whose derivatives are taken as zero, as the thesis does."""
+    """A function of time whose derivatives are taken as zero, as the thesis does.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(t) -> float`` for one time. It is called once per time (also for
+        an array of times): nothing says it accepts arrays.
+    """
 
     def __init__(self, fn):
         if not callable(fn):
@@ -120,6 +228,9 @@ class FunctionReference(Reference):
         self.fn = fn
 
     def derivatives(self, t, n):
+        if np.ndim(t):
+            values = np.array([float(self.fn(ti)) for ti in np.asarray(t, dtype=float).tolist()])
+            return _zeros_above(values, t, n)
         return [float(self.fn(t))] + [0.0] * n
 
     def __repr__(self):
@@ -127,7 +238,25 @@ class FunctionReference(Reference):
 
 
 def as_reference(ref) -> Reference:
-    """A :class:`Reference` from a number, a function of ``t`` or a Reference."""
+    """A :class:`Reference` from a number, a function of ``t`` or a Reference.
+
+    Parameters
+    ----------
+    ref : float, callable or Reference
+        The reference.
+
+    Returns
+    -------
+    Reference
+
+    Raises
+    ------
+    ValueError
+        For a :class:`Sinusoid` with one value per run (a disturbance's).
+    """
+    if isinstance(ref, Sinusoid) and ref.per_run:
+        raise ValueError(f"reference = {ref!r} has one value per run; a reference's "
+                         "values must be numbers (one-per-run values are for a disturbance)")
     if isinstance(ref, Reference):
         return ref
     if isinstance(ref, (int, float, np.integer, np.floating)):

@@ -85,7 +85,7 @@ def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
         after the other, for FOSMC, STA, SSTA, ISMC, FTSMC and PolePlacement on
         a plant model's canonical form; any reference (tabulated at the sample
         times before the loop); a disturbance that is a number, one per run or
-        :class:`smclab.disturbances.Sinusoid`; ``state_disturbance`` an array;
+        :class:`smclab.Sinusoid`; ``state_disturbance`` an array;
         the sensors of :mod:`smclab.sensors`. Anything else (a disturbance that
         is a Python function of ``t``, the cascade form) is refused with a
         ValueError that says so.

@@ -30,6 +30,8 @@ import inspect
 import string
 import textwrap
 import types
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import sympy as sp
 from sympy.printing.pycode import pycode
@@ -68,13 +70,26 @@ def _unpack(target, symbols, names):
     return [f"{names[s]} = {target}[{i}]" for i, s in enumerate(symbols)]
 
 
-def plant_source(plant, has_w):
+def plant_source(equations, has_w):
     """``plant_rhs(x_0, ..., x_(n-1), u, p)`` (the vector field as a tuple, ``p`` in
     :func:`plant_parameters` order) and ``rk4(x, u1, u2, u4, h, p, w)``, one classical
     Runge-Kutta step on scalars with the operations of the numpy loop in its order
-    (``w``: the state disturbance, added to every stage when `has_w`)."""
-    x, u, field, _ = plant.equations
-    params = plant_parameters(plant)
+    (``w``: the state disturbance, added to every stage when `has_w`).
+
+    Parameters
+    ----------
+    equations : tuple
+        The plant's :attr:`~smclab.models.base.Model.equations`.
+    has_w : bool
+        Whether a state disturbance is added.
+
+    Returns
+    -------
+    (list of str, list of str)
+        The module constants' lines and the functions' lines.
+    """
+    x, u, field, _ = equations
+    params = plant_parameters(equations)
     names = {s: sp.Symbol(f"x_{i}") for i, s in enumerate(x)}
     names.update({s: sp.Symbol(f"p_{s.name}") for s in params})
     names[u] = sp.Symbol("u_in")
@@ -101,31 +116,78 @@ def plant_source(plant, has_w):
     return printer.header(), rhs + rk4
 
 
-def plant_parameters(plant):
-    """The parameter symbols of the plant's vector field, sorted by name."""
-    x, u, field, _ = plant.equations
+def plant_parameters(equations):
+    """The parameter symbols of a plant's vector field, sorted by name.
+
+    Parameters
+    ----------
+    equations : tuple
+        The plant's :attr:`~smclab.models.base.Model.equations`.
+
+    Returns
+    -------
+    tuple of sympy.Symbol
+    """
+    x, u, field, _ = equations
     free = set().union(*(sp.sympify(e).free_symbols for e in field)) - set(x) - {u}
     return tuple(sorted(free, key=lambda s: s.name))
 
 
-def canonical_source(normal_form):
-    """``canonical(x, p, xi) -> (phi, gamma)``, ``p`` in the form's ``param_symbols`` order."""
-    x = normal_form.model.equations[0]
-    params = normal_form.param_symbols
+def canonical_expressions(normal_form):
+    """``(x, params, xi, phi, gamma)``: what the compiled canonical form is printed from.
+
+    Parameters
+    ----------
+    normal_form : NormalForm
+        The controller's canonical form.
+
+    Returns
+    -------
+    tuple
+        The state symbols, the parameter symbols (``param_symbols`` order), the
+        tuple of ``xi`` expressions and the ``phi`` and ``gamma`` expressions.
+    """
+    return (tuple(normal_form.model.equations[0]), tuple(normal_form.param_symbols),
+            tuple(normal_form.xi_expr), normal_form.phi_expr, normal_form.gamma_expr)
+
+
+def canonical_source(canonical):
+    """``canonical(x, p, xi) -> (phi, gamma)``, ``p`` in the form's ``param_symbols`` order.
+
+    Parameters
+    ----------
+    canonical : tuple
+        :func:`canonical_expressions` of the controller's form.
+
+    Returns
+    -------
+    (list of str, list of str)
+        The module constants' lines and the function's lines.
+    """
+    x, params, xi, phi, gamma = canonical
     names = {s: sp.Symbol(f"x_{i}") for i, s in enumerate(x)}
     names.update({s: sp.Symbol(f"p_{s.name}") for s in params})
     printer = _Printer("nf")
-    exprs = [*normal_form.xi_expr, normal_form.phi_expr, normal_form.gamma_expr]
-    lines, values = printer.statements(exprs, names)
-    r = normal_form.relative_degree
+    lines, values = printer.statements([*xi, phi, gamma], names)
+    r = len(xi)
     body = (_unpack("x", x, names) + _unpack("p", params, names) + lines
             + [f"xi[{i}] = {v}" for i, v in enumerate(values[:r])]
             + [f"return {values[r]}, {values[r + 1]}"])
     return printer.header(), ["def canonical(x, p, xi):"] + ["    " + b for b in body]
 
 
-def domain_source(plant):
-    """``in_domain(x) -> bool`` from the plant's constraints evaluated on sympy symbols.
+def domain_conditions(plant):
+    """The plant's constraints evaluated on its state symbols: sympy conditions.
+
+    Parameters
+    ----------
+    plant : Model
+        The plant.
+
+    Returns
+    -------
+    tuple of sympy.logic.boolalg.Boolean
+        One per constraint, in terms of the state symbols only.
 
     Raises
     ------
@@ -133,21 +195,33 @@ def domain_source(plant):
         If a constraint does not give a sympy condition (e.g. it holds a
         per-run array).
     """
-    x = plant.equations[0]
-    names = {s: sp.Symbol(f"x_{i}") for i, s in enumerate(x)}
-    conditions = []
-    for c in plant.constraints:
-        try:
-            cond = c.holds(c.quantity(x))
-        except (TypeError, ValueError):
-            cond = None
-        if not isinstance(cond, sp.logic.boolalg.Boolean) or cond.free_symbols - set(x):
+    conditions = plant.symbolic_constraints
+    for c, cond in zip(plant.constraints, conditions):
+        if cond is None:
             raise ValueError(f"simulate(backend='numba'): the constraint {c.name!r} "
                              f"({c.rule}) of {type(plant).__name__} cannot be compiled (its "
                              "values must be the same for every run); use backend='numpy'")
-        conditions.append(cond)
+    return conditions
+
+
+def domain_source(x, conditions):
+    """``in_domain(x) -> bool`` from the domain's `conditions` on the state symbols `x`.
+
+    Parameters
+    ----------
+    x : tuple of sympy.Symbol
+        The state symbols.
+    conditions : tuple of sympy.logic.boolalg.Boolean
+        :func:`domain_conditions` of the plant.
+
+    Returns
+    -------
+    (list of str, list of str)
+        The module constants' lines and the function's lines.
+    """
+    names = {s: sp.Symbol(f"x_{i}") for i, s in enumerate(x)}
     printer = _Printer("dom")
-    lines, values = printer.statements(conditions or [sp.true], names)
+    lines, values = printer.statements(list(conditions) or [sp.true], names)
     body = _unpack("x", x, names) + lines + [
         f"return {' and '.join(f'({v})' for v in values)}"]
     return printer.header(), ["def in_domain(x):"] + ["    " + b for b in body]
@@ -195,16 +269,28 @@ class _LowerMatmul(ast.NodeTransformer):
         return ast.UnaryOp(ast.USub(), call) if negate else call
 
 
+@dataclass(frozen=True)
 class LoopSpec:
-    """The structure of a closed loop, which is what the generated text depends on.
+    """The structure of a closed loop: what the generated text depends on, and nothing else.
 
-    Parameters
+    Equal specs give the same text, so a spec is also the key under which
+    the text is kept (numbers that change between simulations, gains,
+    parameters, Ts, the sensor's steps, are arguments of the compiled code).
+
+    Attributes
     ----------
-    plant, normal_form
-        The plant and the controller's canonical form.
-    kernel : LawKernel
-    n_states : int
-        The law's internal states.
+    equations : tuple
+        The plant's :attr:`~smclab.models.base.Model.equations`.
+    canonical : tuple
+        :func:`canonical_expressions` of the controller's canonical form.
+    domain : tuple
+        :func:`domain_conditions` of the plant.
+    control, initial : callable
+        The law's :class:`~smclab.laws.base.LawKernel` functions (``initial`` may be None).
+    sigma : bool
+        Whether ``control`` returns a sliding variable.
+    n_gains, n_states : int
+        The kernel's gains and the law's internal states.
     stages : tuple of (kind, data)
         The sensor's stages: ``("quantizer", indices)``, ``("noise", indices)``,
         ``("backward", (pairs, initial))``, ``("levant", (pairs, initial))``.
@@ -212,29 +298,45 @@ class LoopSpec:
     state_disturbance : bool
     """
 
-    def __init__(self, plant, normal_form, kernel, n_states, stages, disturbance,
-                 state_disturbance):
-        self.plant, self.normal_form, self.kernel = plant, normal_form, kernel
-        self.n_states, self.n_gains = n_states, len(kernel.gains)
-        self.stages, self.disturbance = tuple(stages), disturbance
-        self.state_disturbance = bool(state_disturbance)
+    equations: tuple
+    canonical: tuple
+    domain: tuple
+    control: Callable
+    initial: Callable | None
+    sigma: bool
+    n_gains: int
+    n_states: int
+    stages: tuple
+    disturbance: str
+    state_disturbance: bool
 
 
 def module_source(spec: LoopSpec) -> str:
-    """The text of the module for `spec`: plant, canonical form, domain, law, sensor, loop."""
+    """The text of the module for `spec`: plant, canonical form, domain, law, sensor, loop.
+
+    Parameters
+    ----------
+    spec : LoopSpec
+        The loop's structure.
+
+    Returns
+    -------
+    str
+        The module's source.
+    """
     from . import kernels
     from .sensors import sensor_functions
 
     head = ["# Generated by smclab.compiled.codegen; do not edit (the cache key is its text).",
             "import math", "import numpy as np", "from numba import njit", ""]
-    parts = [plant_source(spec.plant, spec.state_disturbance), canonical_source(spec.normal_form),
-             domain_source(spec.plant)]
+    parts = [plant_source(spec.equations, spec.state_disturbance),
+             canonical_source(spec.canonical), domain_source(spec.equations[0], spec.domain)]
     for constants, _ in parts:
         head += constants
     body = []
     for _, lines in parts:
         body += [f"@{JIT}"] + lines + [""]
-    laws = [spec.kernel.control] + ([spec.kernel.initial] if spec.kernel.initial else [])
+    laws = [spec.control] + ([spec.initial] if spec.initial else [])
     body += function_sources(laws + list(sensor_functions(spec.stages)) + list(kernels.HELPERS))
     body += _loop_source(spec)
     return "\n".join(head + [""] + body) + "\n"
@@ -246,17 +348,17 @@ def _loop_source(spec):
     :data:`_LOOP` with the law's call, its internal states ``s0, s1, ...``, the
     sensor's statements and the disturbance's expression filled in for `spec`.
     """
-    ns, kernel = spec.n_states, spec.kernel
+    ns = spec.n_states
     gains = [f"g{i}" for i in range(spec.n_gains)]
     states = [f"s{i}" for i in range(ns)]
     rates = [f"rate{i}" for i in range(ns)]
-    outputs = ["u", "sigma"] if kernel.sigma else ["u"]
-    call = f"{', '.join(outputs + rates)}, = {kernel.control.__name__}(" \
+    outputs = ["u", "sigma"] if spec.sigma else ["u"]
+    call = f"{', '.join(outputs + rates)}, = {spec.control.__name__}(" \
            f"{', '.join(gains + states + ['e', 'r_n', 'phi', 'gamma'])})"
-    if not kernel.sigma:
+    if not spec.sigma:
         call += "\n" + " " * 12 + "sigma = 0.0"
-    if kernel.initial is not None:
-        init = f"{', '.join(states)}, = {kernel.initial.__name__}({', '.join(gains + ['e'])})"
+    if spec.initial is not None:
+        init = f"{', '.join(states)}, = {spec.initial.__name__}({', '.join(gains + ['e'])})"
     else:
         init = "; ".join(f"{s} = 0.0" for s in states) or "pass"
     decl, reset, measure = _sensor_blocks(spec.stages)
@@ -269,12 +371,10 @@ def _loop_source(spec):
         sensor_args=", ".join(sensor_args + ["NOISE"]), xm="xm" if spec.stages else "x",
         decl=_indent(decl, 4), reset_first=_indent(reset, 12), reset=_indent(reset, 8),
         measure=_indent(measure, 12), init=init, call=call,
-        dist=_DISTURBANCE[spec.disturbance],
+        dist=_DISTURBANCE[spec.disturbance], held=_HELD[spec.disturbance],
         init_set_lines=lines(16, "if INIT_SET[{i}]:\n" + " " * 20 + "s{i} = INIT[run, {i}]"),
         out_law_lines=lines(16, "out_law[{i}, run, j] = s{i}"),
         law_step_lines=lines(12, "s{i} = s{i} + Ts * rate{i}"))
-    if spec.disturbance == "none":
-        src = src.replace("u + 0.0", "u")
     return src.splitlines()
 
 
@@ -284,7 +384,9 @@ def _indent(lines, spaces):
 
 #: The disturbance's value at time ``tt`` in the compiled loop, by kind.
 _DISTURBANCE = {"none": "0.0", "constant": "D0[run]",
-                "sinusoid": "sinusoid_disturbance(tt, D0[run], D1[run], D2[run], D3[run])"}
+                "sinusoid": "sinusoid(tt, D0[run], D1[run], D2[run], D3[run])"}
+#: The plant's input at time ``tt``: the held ``u`` plus the disturbance, if there is one.
+_HELD = {kind: "u" if kind == "none" else f"u + {value}" for kind, value in _DISTURBANCE.items()}
 
 #: The text of the compiled loop (:func:`_loop_source` fills it in). A ``${..._lines}``
 #: placeholder stands for whole lines, none or several, each ending in a newline.
@@ -380,11 +482,11 @@ ${out_law_lines}                if every > 1:
 ${law_step_lines}            ts = t0 + k * Ts
             for s in range(substeps):
                 tt = ts + s * h
-                u1 = u + $dist
+                u1 = $held
                 tt = ts + s * h + 0.5 * h
-                u2 = u + $dist
+                u2 = $held
                 tt = ts + s * h + h
-                u4 = u + $dist
+                u4 = $held
                 rk4(x, u1, u2, u4, h, p, W[run])
             finite = True
             for i in range(n):

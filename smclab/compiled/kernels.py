@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..disturbances import sinusoid_disturbance
+from ..reference import sinusoid
 
 __all__ = ["HELPERS", "dot", "fill_nan"]
 
@@ -29,4 +29,4 @@ def fill_nan(out_x, out_xi, out_u, out_sigma, out_d, out_energy, out_var, out_la
     out_law[:, run, j_law:] = np.nan
 
 
-HELPERS = (dot, fill_nan, sinusoid_disturbance)
+HELPERS = (dot, fill_nan, sinusoid)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import disturbances
+from ..reference import Sinusoid
 from ..models.base import Model
 from ..normal_form import NormalForm
 from ..simulation.result import (STOP_CODES, RunStatus, diverged_reason, make_result,
@@ -19,7 +19,7 @@ SUPPORTED = ("FOSMC", "SuperTwisting", "SmoothSuperTwisting (integrate_output=Fa
              "FTSMC", "PolePlacement")
 
 _OWNER = "simulate(backend='numba')"
-_SOURCES = {}     # structure key -> generated source, so that sympy prints it once per process
+_SOURCES = {}     # LoopSpec -> generated source, so that sympy prints it once per process
 
 
 def run_compiled(plan):
@@ -58,17 +58,18 @@ def run_compiled(plan):
     stages = sensor_stages(sensor)
     sensor_args, noise = sensor_arguments(sensor, stages, plan.n_steps, plan.runs_shape, N)
 
-    key = (plant.equations, nf.model.equations, kernel.control, kernel.initial, kernel.sigma,
-           len(kernel.gains), ns, _stage_key(stages), d_kind, W is not None,
-           _constraints_key(plant))
-    source = _SOURCES.get(key)
+    spec = codegen.LoopSpec(
+        equations=plant.equations, canonical=codegen.canonical_expressions(nf),
+        domain=codegen.domain_conditions(plant), control=kernel.control,
+        initial=kernel.initial, sigma=kernel.sigma, n_gains=len(kernel.gains), n_states=ns,
+        stages=stages, disturbance=d_kind, state_disturbance=W is not None)
+    source = _SOURCES.get(spec)
     if source is None:
-        spec = codegen.LoopSpec(plant, nf, kernel, ns, stages, d_kind, W is not None)
-        source = _SOURCES[key] = codegen.module_source(spec)
+        source = _SOURCES[spec] = codegen.module_source(spec)
     module = load_module(source)
 
     X0 = np.ascontiguousarray((plan.x0 if not plan.single else plan.x0[:, None]).T)
-    P = _parameters(plant.params, codegen.plant_parameters(plant), N)
+    P = _parameters(plant.params, codegen.plant_parameters(plant.equations), N)
     PC = _parameters(nf.model.params, nf.param_symbols, N)
     INIT = np.zeros((N, ns))
     INIT_SET = np.zeros(ns, dtype=np.bool_)
@@ -120,9 +121,9 @@ def _normal_form(model):
 
 
 def _reference_table(ref, t, r):
-    """``[r_d, r_d', ..., r_d^(r)]`` at every sample time, from ``ref.derivatives`` as the
-    numpy loop takes them (any :class:`~smclab.reference.Reference`, a function of t too)."""
-    return np.array([ref.derivatives(tk, r) for tk in t.tolist()], dtype=float)
+    """``[r_d, r_d', ..., r_d^(r)]`` at every sample time (shape ``(t.size, r + 1)``), from one
+    call of ``ref.derivatives`` on the array of times."""
+    return np.ascontiguousarray(np.asarray(ref.derivatives(t, r), dtype=float).T)
 
 
 def _disturbance(d, N):
@@ -130,12 +131,12 @@ def _disturbance(d, N):
     zero = np.zeros(1)
     if d is None:
         return "none", (zero, zero, zero, zero)
-    if isinstance(d, disturbances.Sinusoid):
+    if isinstance(d, Sinusoid):
         return "sinusoid", tuple(_per_run(v, N) for v in d.values())
     if callable(d):
         raise ValueError(f"{_OWNER}: the disturbance {d!r} is a Python function, which the "
                          "compiled loop cannot call; supported: a number, one number per run "
-                         "or smclab.disturbances.Sinusoid (or use backend='numpy')")
+                         "or smclab.Sinusoid (or use backend='numpy')")
     return "constant", (_per_run(d, N), zero, zero, zero)
 
 
@@ -160,17 +161,6 @@ def _parameters(params, symbols, N):
     for i, s in enumerate(symbols):
         P[:, i] = np.broadcast_to(np.asarray(getattr(params, s.name), dtype=float), (N,))
     return P
-
-
-def _stage_key(stages):
-    return tuple((kind, repr(data)) for kind, data in stages)
-
-
-def _constraints_key(plant):
-    """What the domain's generated text depends on: each constraint and the values it holds."""
-    return tuple((c.name, c.rule, tuple(repr(cell.cell_contents)
-                                        for cell in (c.holds.__closure__ or ())))
-                 for c in plant.constraints)
 
 
 def _result(plan, out, code, k_stop, x_stop, v_stop, has_d, stages):

@@ -136,6 +136,28 @@ class Model(CanonicalModel):
         """Conditions on the state outside which the model is not valid."""
         return ()
 
+    @cached_property
+    def symbolic_constraints(self) -> tuple:
+        """Each constraint evaluated on the state symbols of :attr:`equations`.
+
+        Returns
+        -------
+        tuple
+            A sympy condition on the state symbols per constraint, or None for
+            one that gives none (a constraint holding per-run values).
+        """
+        x = self.equations[0]
+        out = []
+        for c in self.constraints:
+            try:
+                cond = c.holds(c.quantity(x))
+            except (TypeError, ValueError):
+                cond = None
+            symbolic = isinstance(cond, sp.logic.boolalg.Boolean) and not (
+                cond.free_symbols - set(x))
+            out.append(cond if symbolic else None)
+        return tuple(out)
+
     def in_domain(self, x):
         """Whether each state satisfies every constraint (bool, or bool array)."""
         ok = True
