@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["RunStatus", "SimulationError", "SimulationResult", "record_every_of", "STOP_CODES",
+__all__ = ["RunStatus", "SimulationError", "SimulationResult", "DecimatedSignal",
+           "record_every_of", "STOP_CODES",
            "singular_reason", "diverged_reason", "make_result"]
 
 #: The :attr:`RunStatus.code` of each way a run can end; both backends number them so.
@@ -43,35 +43,49 @@ class RunStatus:
         return "ok" if self.ok else f"{self.code} at t = {self.t:.4f} s: {self.reason}"
 
 
-# Arrays recorded at every m-th sample only, m > 1: id -> (weak reference, m). A
-# registry rather than an attribute, so that the arrays stay plain ndarrays.
-_DECIMATED = {}
+class DecimatedSignal(np.ndarray):
+    """A signal recorded at every m-th sample only (``record_every = m > 1``).
 
+    The input of a decimated :class:`SimulationResult` is one: it carries
+    its :attr:`record_every`, and so do its views (a run, a slice), so that
+    :mod:`smclab.metrics` can refuse it where every sample is needed.
+    Anything computed from it (arithmetic, reductions) is a plain ndarray.
 
-def _mark_decimated(array, record_every):
-    """Register `array` and the array owning its memory (numpy gives views of views that one
-    as their base)."""
-    for a in {id(array): array, id(array.base): array.base}.values():
-        if isinstance(a, np.ndarray):
-            key = id(a)
-            _DECIMATED[key] = (weakref.ref(a, lambda _, key=key: _DECIMATED.pop(key, None)),
-                               record_every)
+    Attributes
+    ----------
+    record_every : int
+        Every how many samples it was recorded.
+    """
+
+    record_every = 1
+
+    def __array_finalize__(self, obj):
+        self.record_every = getattr(obj, "record_every", 1)
+
+    def __array_wrap__(self, array, context=None, return_scalar=False):
+        out = np.asarray(array).view(np.ndarray)
+        return out[()] if return_scalar else out
+
+    def __repr__(self):
+        return repr(self.view(np.ndarray))
 
 
 def record_every_of(array) -> int:
-    """Every how many samples `array` (or the array it is a view of) was recorded.
+    """Every how many samples `array` was recorded.
 
-    1 for anything that is not a signal of a :class:`SimulationResult` whose
-    ``record_every > 1``; :mod:`smclab.metrics` uses it to refuse what needs
-    every sample.
+    Parameters
+    ----------
+    array : array_like
+        A signal, e.g. the ``u`` of a :class:`SimulationResult` or a view of it.
+
+    Returns
+    -------
+    int
+        The ``record_every`` of a decimated result's input (or a view of it),
+        1 for anything else; :mod:`smclab.metrics` uses it to refuse what
+        needs every sample.
     """
-    a = array
-    while isinstance(a, np.ndarray):
-        entry = _DECIMATED.get(id(a))
-        if entry is not None and entry[0]() is a:
-            return entry[1]
-        a = a.base
-    return 1
+    return int(getattr(array, "record_every", 1))
 
 
 @dataclass
@@ -144,8 +158,9 @@ class SimulationResult:
     controller_model: object = field(default=None, repr=False)
 
     def __post_init__(self):
-        if self.record_every > 1:
-            _mark_decimated(self.u, self.record_every)
+        if self.record_every > 1 and record_every_of(self.u) != self.record_every:
+            self.u = np.asarray(self.u).view(DecimatedSignal)
+            self.u.record_every = self.record_every
 
     @property
     def xi(self):
