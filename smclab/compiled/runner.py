@@ -100,11 +100,8 @@ def run_compiled(plan):
 
 
 def _kernel(law):
-    """The law's kernel, if its arithmetic is the one its kernel describes."""
-    owner = next(c for c in type(law).__mro__ if "kernel" in vars(c))
-    same = all(getattr(type(law), m) is getattr(owner, m)
-               for m in ("_evaluate", "_initial_state", "evaluate", "initial_state", "errors"))
-    kernel = law.kernel() if same else None
+    """The law's kernel (:meth:`~smclab.laws.base.Law.kernel`): what the compiled loop runs."""
+    kernel = law.kernel() if callable(getattr(law, "kernel", None)) else None
     if kernel is None:
         raise ValueError(f"{_OWNER}: the law {type(law).__name__} ({law.name}) has no compiled "
                          f"form; supported: {', '.join(SUPPORTED)}. Use backend='numpy'")

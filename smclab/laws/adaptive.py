@@ -6,12 +6,12 @@ import numpy as np
 
 from .. import validation
 from .base import LawOutput
-from .ismc import ISMC, ismc_control
+from .ismc import ISMCVariant, ismc_control
 
 __all__ = ["AdaptiveISMC"]
 
 
-class AdaptiveISMC(ISMC):
+class AdaptiveISMC(ISMCVariant):
     r"""ISMC (4.31)-(4.34) with the switching gain ``K`` an internal state.
 
     The gain law of Plestan, Shtessel, Brégeault and Poznyak, "New methodologies

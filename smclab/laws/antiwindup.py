@@ -6,12 +6,12 @@ import numpy as np
 
 from .. import validation
 from .base import LawOutput
-from .ismc import ISMC, ismc_with_nominal
+from .ismc import ISMCVariant, ismc_with_nominal
 
 __all__ = ["AntiWindupISMC"]
 
 
-class AntiWindupISMC(ISMC):
+class AntiWindupISMC(ISMCVariant):
     r"""ISMC (4.31)-(4.34) for an actuator ``|rho| <= u_max``: the nominal input is
     limited to the room the switching term leaves, and ``z`` integrates the limited one.
 

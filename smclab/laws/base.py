@@ -138,25 +138,86 @@ class Law:
         """Characteristic polynomial (highest power first) of the nominal closed loop."""
         raise NotImplementedError
 
+    def kernel(self):
+        """The law's arithmetic as a :class:`LawKernel`, or None if it has none.
+
+        A law with a kernel is defined by it: :meth:`initial_state` and
+        :meth:`evaluate` call its functions on arrays (all runs at once), and
+        ``backend="numba"`` compiles them. A subclass that writes its own
+        arithmetic instead (:meth:`_evaluate`, :meth:`_initial_state`,
+        :meth:`errors`, ...) has no kernel unless it defines one too (see
+        :meth:`__init_subclass__`).
+
+        Returns
+        -------
+        LawKernel or None
+        """
+        return None
+
+    #: The methods that make up a law's arithmetic: a class defining one of them
+    #: without defining :meth:`kernel` is no longer described by an inherited kernel.
+    _ARITHMETIC = ("_evaluate", "_initial_state", "errors", "evaluate", "initial_state")
+
+    #: The kernel method a subclass's own arithmetic builds on (``super()._evaluate(...)``)
+    #: when :meth:`__init_subclass__` took the inherited one away; None: :meth:`kernel`.
+    _parent_kernel = None
+
+    def __init_subclass__(cls, **kwargs):
+        """A subclass that writes its own arithmetic but no :meth:`kernel` gets none.
+
+        So the compiled backend, which runs a law's kernel, never runs a parent's
+        kernel in place of the arithmetic a subclass changed; the base class's
+        :meth:`_evaluate` and :meth:`_initial_state`, which such a subclass may
+        still call through ``super()``, keep using the parent's kernel.
+        """
+        super().__init_subclass__(**kwargs)
+        own = vars(cls)
+        if "kernel" not in own and any(m in own for m in Law._ARITHMETIC):
+            if cls.kernel is not Law.kernel:
+                cls._parent_kernel = cls.kernel
+            cls.kernel = Law.kernel
+
+    def _arithmetic(self):
+        """The kernel the base class's :meth:`_evaluate` and :meth:`_initial_state` use."""
+        cls = type(self)
+        return (cls._parent_kernel or cls.kernel)(self)
+
     def _initial_state(self, e, form):
-        """The law's own choice of internal states from the first errors ``e``."""
-        return {}
+        """The law's own choice of internal states from the first errors ``e``.
+
+        The kernel's ``initial`` function if it has one, else zero for each
+        of :attr:`state_names`.
+        """
+        kernel = self._arithmetic()
+        if kernel is not None and kernel.initial is not None:
+            return dict(zip(self.state_names, kernel.initial(*kernel.gains, e)))
+        zero = np.zeros(np.shape(e)[1:])
+        return {name: zero for name in self.state_names}
 
     def _evaluate(self, e, r_n, state, form):
         """:class:`LawOutput` from the errors, the feed-forward ``r_d^(n)``, the
-        internal states and the canonical form."""
-        raise NotImplementedError
+        internal states and the canonical form: the kernel's ``control`` on arrays.
+
+        Raises
+        ------
+        NotImplementedError
+            For a law with neither a kernel nor an ``_evaluate`` of its own.
+        """
+        kernel = self._arithmetic()
+        if kernel is None:
+            raise NotImplementedError(f"{type(self).__name__} defines neither kernel() nor "
+                                      "_evaluate()")
+        out = kernel.control(*kernel.gains, *(state[name] for name in self.state_names), e,
+                             r_n, form.phi, form.gamma)
+        if kernel.sigma:
+            u, sigma, *rates = out
+        else:
+            (u, *rates), sigma = out, np.zeros(np.shape(e)[1:])
+        return LawOutput(u, sigma, dict(zip(self.state_names, rates)))
 
     def gains(self) -> dict:
         """The law's gains by name (for tables and JSON results)."""
         raise NotImplementedError
-
-    def kernel(self):
-        """The law's arithmetic as a :class:`LawKernel`, or None if it has none.
-
-        Laws with a kernel can be simulated with ``backend="numba"``.
-        """
-        return None
 
     # -- shared machinery --------------------------------------------------------
     def poles(self):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import validation
-from .base import LawKernel, LawOutput, SurfaceLaw
+from .base import LawKernel, SurfaceLaw
 from .common import surface
 
 __all__ = ["FOSMC", "fosmc_control"]
@@ -57,7 +57,3 @@ class FOSMC(SurfaceLaw):
 
     def kernel(self):
         return LawKernel(fosmc_control, (self.c, self.K))
-
-    def _evaluate(self, e, r_n, state, form):
-        u, sigma = fosmc_control(self.c, self.K, e, r_n, form.phi, form.gamma)
-        return LawOutput(u, sigma, {})

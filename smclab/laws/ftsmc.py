@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import validation
-from .base import LawKernel, LawOutput, SurfaceLaw
+from .base import LawKernel, SurfaceLaw
 from .common import surface
 
 __all__ = ["FTSMC", "ftsmc_control"]
@@ -80,9 +80,4 @@ class FTSMC(SurfaceLaw):
     def kernel(self):
         return LawKernel(ftsmc_control, (self.c, self.alpha, self.beta, self.p, self.q, self.K,
                                          self.s_floor))
-
-    def _evaluate(self, e, r_n, state, form):
-        u, sigma = ftsmc_control(self.c, self.alpha, self.beta, self.p, self.q, self.K,
-                                 self.s_floor, e, r_n, form.phi, form.gamma)
-        return LawOutput(u, sigma, {})
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from .. import validation
-from .base import LawKernel, LawOutput
+from .base import LawKernel
 from .common import surface
 from .linear import PolePlacement, place_gains
 
-__all__ = ["ISMC", "ismc_control", "ismc_with_nominal", "ismc_initial"]
+__all__ = ["ISMC", "ISMCVariant", "ismc_control", "ismc_with_nominal", "ismc_initial"]
 
 
 def ismc_control(c, k0, K, z, e, r_n, phi, gamma):
@@ -88,10 +88,17 @@ class ISMC(PolePlacement):
     def kernel(self):
         return LawKernel(ismc_control, (self.c, self.k0, self.K), initial=ismc_initial)
 
+
+class ISMCVariant(ISMC):
+    """Base of the ISMC variants whose control is their own arithmetic (not a kernel).
+
+    They keep ISMC's manifold and its start, ``z(0) = -sigma0(e(0))``
+    (:func:`ismc_initial`), and write their own :meth:`_evaluate`; having no
+    kernel, they run with the numpy backend only.
+    """
+
+    def kernel(self):
+        return None
+
     def _initial_state(self, e, form):
         return {"z": ismc_initial(self.c, self.k0, self.K, e)[0]}
-
-    def _evaluate(self, e, r_n, state, form):
-        u, sigma, z_rate = ismc_control(self.c, self.k0, self.K, state["z"], e, r_n,
-                                        form.phi, form.gamma)
-        return LawOutput(u, sigma, {"z": z_rate})

@@ -10,7 +10,7 @@ import control
 import numpy as np
 
 from .. import validation
-from .base import Law, LawKernel, LawOutput
+from .base import Law, LawKernel
 
 __all__ = ["chain_of_integrators", "place_gains", "PolePlacement", "pole_placement_control"]
 
@@ -114,7 +114,3 @@ class PolePlacement(Law):
 
     def kernel(self):
         return LawKernel(pole_placement_control, (self.k0,), sigma=False)
-
-    def _evaluate(self, e, r_n, state, form):
-        u, = pole_placement_control(self.k0, e, r_n, form.phi, form.gamma)
-        return LawOutput(u, np.zeros(np.shape(e)[1:]), {})

@@ -20,13 +20,13 @@ from .base import LawOutput
 from .cascade import EXTRAS
 from .common import surface
 from .fosmc import FOSMC
-from .ismc import ISMC
+from .ismc import ISMCVariant, ismc_control
 from .super_twisting import SuperTwisting
 
 __all__ = ["PrintedISMC", "PrintedCascadeISMC", "PrintedFOSMC", "PrintedSuperTwisting"]
 
 
-class PrintedISMC(ISMC):
+class PrintedISMC(ISMCVariant):
     r"""ISMC with the printed integral term (4.51), **not** a working design.
 
     .. math::
@@ -48,14 +48,15 @@ class PrintedISMC(ISMC):
     name = "ISMC (printed 4.51)"
 
     def _evaluate(self, e, r_n, state, form):
-        u, sigma, _ = super()._evaluate(e, r_n, state, form)
+        u, sigma, _ = ismc_control(self.c, self.k0, self.K, state["z"], e, r_n, form.phi,
+                                   form.gamma)
         rho0 = -self.k0 @ e
         c1, c2, c3 = self.c
         z_rate = -c1 * e[1] + c2 * e[2] + c3 * e[3] - form.phi - form.gamma * rho0
         return LawOutput(u, sigma, {"z": z_rate})
 
 
-class PrintedCascadeISMC(ISMC):
+class PrintedCascadeISMC(ISMCVariant):
     r"""Case 1 as printed, (4.15)-(4.20), **not** a working design.
 
     On the coordinates (4.14), with the pieces of ``e4' = F + a rho`` that a

@@ -86,16 +86,8 @@ class SuperTwisting(SurfaceLaw):
     def gains(self):
         return {"c": self.c, "k": self.k}
 
-    def _initial_state(self, e, form):
-        return {"omega": np.zeros(np.shape(e)[1:])}
-
     def kernel(self):
         return LawKernel(super_twisting_control, (self.c, self.k))
-
-    def _evaluate(self, e, r_n, state, form):
-        u, sigma, omega_rate = super_twisting_control(self.c, self.k, state["omega"], e, r_n,
-                                                      form.phi, form.gamma)
-        return LawOutput(u, sigma, {"omega": omega_rate})
 
 
 class SmoothSuperTwisting(SurfaceLaw):
@@ -141,10 +133,6 @@ class SmoothSuperTwisting(SurfaceLaw):
     def gains(self):
         return {"c": self.c, "k": self.k, "mu": self.mu}
 
-    def _initial_state(self, e, form):
-        zero = np.zeros(np.shape(e)[1:])
-        return {name: zero for name in self.state_names}
-
     def kernel(self):
         # (3.19) as printed (an extra integrator) is reproduced with numpy only
         if self.integrate_output:
@@ -153,9 +141,7 @@ class SmoothSuperTwisting(SurfaceLaw):
 
     def _evaluate(self, e, r_n, state, form):
         if not self.integrate_output:
-            u, sigma, z_rate = smooth_super_twisting_control(
-                self.c, self.k, self.mu, state["z"], e, r_n, form.phi, form.gamma)
-            return LawOutput(u, sigma, {"z": z_rate})
+            return super()._evaluate(e, r_n, state, form)
         sigma, known, smooth, z_rate = _smooth_super_twisting_terms(self.c, self.k, self.mu,
                                                                     state["z"], e)
         u = _through_gamma(state["v"], known, form.phi, r_n, form.gamma)

@@ -6,7 +6,7 @@ import numpy as np
 
 from .. import validation
 from .base import LawOutput
-from .ismc import ISMC, ismc_with_nominal
+from .ismc import ISMCVariant, ismc_with_nominal
 
 __all__ = ["TerminalISMC", "homogeneous_exponents"]
 
@@ -34,7 +34,7 @@ def homogeneous_exponents(n, alpha):
     return np.array(a[:0:-1])
 
 
-class TerminalISMC(ISMC):
+class TerminalISMC(ISMCVariant):
     r"""ISMC (4.31)-(4.34) with the finite-time nominal input of Bhat and Bernstein.
 
     .. math::
