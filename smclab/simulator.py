@@ -34,7 +34,7 @@ def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
     ----------
     plant : Model
         The plant, with the parameters it really has.
-    law : Law
+    law : Law or StateLaw
         The control law. Its internal states start from the first
         measurement at ``t0``; the law object itself is not modified.
     x0 : array_like

@@ -79,3 +79,20 @@ def test_the_ismc_variants_start_on_the_manifold_as_ismc_does():
                 PrintedISMC(C, k0, 5, reference=R_D, strict=False)):
         res = smclab.simulate(smclab.BallBeam(), law, X0, 0.01)
         assert abs(res.sigma[0]) < 1e-12, type(law).__name__
+
+
+def test_a_law_on_the_measured_state_has_a_protocol_of_its_own():
+    from smclab.laws.base import Controller, Law
+    from smclab.laws.classical import LQR, StateLaw
+    plant = smclab.InertiaWheelPendulum()
+    law = LQR(plant, Q=[10.0, 1.0, 0.01], R=100.0, states=(0, 1, 3))
+    assert isinstance(law, (StateLaw, Controller)) and not isinstance(law, Law)
+    assert not hasattr(law, "order") and not hasattr(law, "reference")
+    x0 = [0.1, 0.0, 0.0, 0.0]
+    res = smclab.simulate(plant, law, x0, 0.5)
+    assert res.status.ok
+    np.testing.assert_array_equal(res.reference, np.zeros(res.t.size))
+    # u = -K x at the first sample, with x's angle wrapped (here it is already in [-pi, pi))
+    assert res.u[0] == pytest.approx(-float(law.K @ np.asarray(x0)), rel=1e-12)
+    with pytest.raises(ValueError, match="the law LQR .*has no compiled form"):
+        smclab.simulate(plant, law, x0, 0.01, backend="numba")

@@ -26,7 +26,7 @@ import numpy as np
 from .. import validation
 from ..reference import as_reference
 
-__all__ = ["Law", "LawKernel", "LawOutput", "SurfaceLaw", "hurwitz_roots"]
+__all__ = ["Controller", "Law", "LawKernel", "LawOutput", "SurfaceLaw", "hurwitz_roots"]
 
 
 class LawOutput(NamedTuple):
@@ -103,13 +103,19 @@ def poly_string(coeffs, var="s"):
     return " + ".join(terms).replace("+ -", "- ")
 
 
-class Law:
-    """Base class of the control laws.
+class Controller:
+    """What :func:`smclab.simulate` runs: the base of every control law.
+
+    A controller maps the measurement at a sample (the controller model's
+    :class:`~smclab.normal_form.CanonicalForm`, which also carries the
+    measured state ``form.x``) and its internal states to the input; the
+    simulator owns the internal states. :class:`Law` acts on the canonical
+    form through the tracking errors; :class:`~smclab.laws.classical.StateLaw`
+    feeds back the measured state and has neither a reference nor a relative
+    degree.
 
     Parameters
     ----------
-    reference : float, callable or Reference, default 0
-        The reference ``r_d(t)`` for the output.
     strict : bool, default True
         Refuse gains whose nominal closed loop is not Hurwitz. With
         ``strict=False`` such gains are accepted (and :attr:`is_hurwitz` is
@@ -123,19 +129,103 @@ class Law:
     #: Names of the pieces of :attr:`CanonicalForm.extras` the law needs.
     needs_extras: tuple = ()
 
-    def __init__(self, reference=0.0, strict=True):
-        self.reference = as_reference(reference)
+    def __init__(self, strict=True):
         self.strict = bool(strict)
         self.initial = {}      # internal states' starting values chosen by the user
+
+    def polynomial(self):
+        """Characteristic polynomial (highest power first) of the nominal closed loop."""
+        raise NotImplementedError
+
+    def gains(self) -> dict:
+        """The law's gains by name (for tables and JSON results)."""
+        raise NotImplementedError
+
+    def check_model(self, normal_form):
+        """Raise if the controller's canonical form is not one the law is written for."""
+        raise NotImplementedError
+
+    def initial_state(self, t, form):
+        """The internal states at the first sample (a dict, one entry per state name)."""
+        raise NotImplementedError
+
+    def evaluate(self, t, state, form):
+        """The :class:`LawOutput` at one sample."""
+        raise NotImplementedError
+
+    def kernel(self):
+        """The law's arithmetic as a :class:`LawKernel`, or None (see :meth:`Law.kernel`)."""
+        return None
+
+    # -- shared machinery --------------------------------------------------------
+    def poles(self):
+        """Roots of :meth:`polynomial` (python-control), sorted."""
+        return hurwitz_roots(self.polynomial())[0]
+
+    @property
+    def is_hurwitz(self) -> bool:
+        """Whether all roots of :meth:`polynomial` have negative real part."""
+        return hurwitz_roots(self.polynomial())[1]
+
+    def _check_hurwitz(self, what):
+        roots, ok = hurwitz_roots(self.polynomial())
+        if not ok and self.strict:
+            raise ValueError(
+                f"{self.name}: {what} gives the characteristic polynomial "
+                f"{poly_string(self.polynomial())} with roots "
+                f"{', '.join(f'{r:.4g}' for r in roots)}; not all have negative real part "
+                "(not Hurwitz). Pass strict=False to simulate it anyway.")
+
+    def with_initial_state(self, **states):
+        """A copy of the law whose internal states start at the given values.
+
+        Parameters
+        ----------
+        **states : float or array_like of shape (N,)
+            Starting values by state name (``omega`` for STA, ``z`` for ISMC
+            and SSTA, ...), one per run of a batch if arrays. They replace the
+            law's own choice, e.g. ISMC's ``z(0) = -sigma0`` (set ``z=0`` to see
+            the reaching phase that (3.35)'s ``z(0) = 0`` brings back).
+
+        Raises
+        ------
+        ValueError
+            If a name is not one of the law's internal states.
+        """
+        unknown = sorted(set(states) - set(self.state_names))
+        if unknown:
+            raise ValueError(f"{self.name}: no internal state(s) {unknown}; it has "
+                             f"{list(self.state_names)}")
+        for k, v in states.items():
+            validation.finite(self.name, f"initial {k}", v)
+        new = copy.copy(self)
+        new.initial = {**self.initial, **states}
+        return new
+
+    def __repr__(self):
+        gains = ", ".join(f"{k}={_repr_gain(v)}" for k, v in self.gains().items())
+        return f"{type(self).__name__}({gains})"
+
+
+class Law(Controller):
+    """Base class of the laws on the canonical form, through the tracking errors.
+
+    Parameters
+    ----------
+    reference : float, callable or Reference, default 0
+        The reference ``r_d(t)`` for the output.
+    strict : bool, default True
+        See :class:`Controller`.
+    """
+
+    def __init__(self, reference=0.0, strict=True):
+        super().__init__(strict)
+        self.reference = as_reference(reference)
 
     # -- to be provided by each law ----------------------------------------------
     @property
     def order(self) -> int:
         """Relative degree of the plant the gains are written for."""
-        raise NotImplementedError
-
-    def polynomial(self):
-        """Characteristic polynomial (highest power first) of the nominal closed loop."""
         raise NotImplementedError
 
     def kernel(self):
@@ -215,29 +305,6 @@ class Law:
             (u, *rates), sigma = out, np.zeros(np.shape(e)[1:])
         return LawOutput(u, sigma, dict(zip(self.state_names, rates)))
 
-    def gains(self) -> dict:
-        """The law's gains by name (for tables and JSON results)."""
-        raise NotImplementedError
-
-    # -- shared machinery --------------------------------------------------------
-    def poles(self):
-        """Roots of :meth:`polynomial` (python-control), sorted."""
-        return hurwitz_roots(self.polynomial())[0]
-
-    @property
-    def is_hurwitz(self) -> bool:
-        """Whether all roots of :meth:`polynomial` have negative real part."""
-        return hurwitz_roots(self.polynomial())[1]
-
-    def _check_hurwitz(self, what):
-        roots, ok = hurwitz_roots(self.polynomial())
-        if not ok and self.strict:
-            raise ValueError(
-                f"{self.name}: {what} gives the characteristic polynomial "
-                f"{poly_string(self.polynomial())} with roots "
-                f"{', '.join(f'{r:.4g}' for r in roots)}; not all have negative real part "
-                "(not Hurwitz). Pass strict=False to simulate it anyway.")
-
     def check_model(self, normal_form):
         """Raise if the controller's canonical form is not the one the law is written for.
 
@@ -308,32 +375,6 @@ class Law:
         """
         e, r_n = self.errors(t, form.xi)
         return self._evaluate(e, r_n, state, form)
-
-    def with_initial_state(self, **states):
-        """A copy of the law whose internal states start at the given values.
-
-        Parameters
-        ----------
-        **states : float or array_like of shape (N,)
-            Starting values by state name (``omega`` for STA, ``z`` for ISMC
-            and SSTA, ...), one per run of a batch if arrays. They replace the
-            law's own choice, e.g. ISMC's ``z(0) = -sigma0`` (set ``z=0`` to see
-            the reaching phase that (3.35)'s ``z(0) = 0`` brings back).
-
-        Raises
-        ------
-        ValueError
-            If a name is not one of the law's internal states.
-        """
-        unknown = sorted(set(states) - set(self.state_names))
-        if unknown:
-            raise ValueError(f"{self.name}: no internal state(s) {unknown}; it has "
-                             f"{list(self.state_names)}")
-        for k, v in states.items():
-            validation.finite(self.name, f"initial {k}", v)
-        new = copy.copy(self)
-        new.initial = {**self.initial, **states}
-        return new
 
     def __repr__(self):
         gains = ", ".join(f"{k}={_repr_gain(v)}" for k, v in self.gains().items())

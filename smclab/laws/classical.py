@@ -17,7 +17,7 @@ import control
 import numpy as np
 
 from .. import validation
-from .base import Law, LawOutput
+from .base import Controller, LawOutput
 
 __all__ = ["StateLaw", "LQR", "CollocatedPFL", "NonCollocatedPFL", "EnergySwingUp",
            "wrap_angle"]
@@ -28,26 +28,35 @@ def wrap_angle(q):
     return np.mod(np.asarray(q, dtype=float) + np.pi, 2 * np.pi) - np.pi
 
 
-class StateLaw(Law):
+class StateLaw(Controller):
     """Base class of the laws on the measured state ``form.x`` (no internal states).
 
-    Subclasses set :attr:`n_states` and implement :meth:`control`, the input
-    as a function of the state(s), and :meth:`polynomial`.
+    A protocol of its own beside :class:`~smclab.laws.base.Law`: no reference
+    (the recorded ``reference`` of a result is zero), no relative degree, no
+    tracking errors. Subclasses set :attr:`n_states` and implement
+    :meth:`control`, the input as a function of the state(s), and
+    :meth:`polynomial`.
     """
 
     #: Number of plant states the law feeds back.
     n_states = 4
 
     def __init__(self):
-        super().__init__(reference=0.0, strict=True)
-
-    @property
-    def order(self):
-        """The number of plant states fed back (these laws use no canonical form)."""
-        return self.n_states
+        super().__init__(strict=True)
 
     def control(self, x):
-        """The input at state(s) ``x`` of shape ``(n,)`` or ``(n, N)``."""
+        """The input at state(s) `x`.
+
+        Parameters
+        ----------
+        x : ndarray
+            The measured state(s), shape ``(n,)`` or ``(n, N)``.
+
+        Returns
+        -------
+        ndarray
+            The input, one per run.
+        """
         raise NotImplementedError
 
     def check_model(self, normal_form):

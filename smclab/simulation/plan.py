@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import validation
-from ..laws.base import Law
+from ..laws.base import Controller
 from ..models.base import Model
 from ..normal_form import CanonicalModel
 
@@ -23,7 +23,7 @@ class Plan:
     Attributes
     ----------
     plant : Model
-    law : Law
+    law : Law or StateLaw
     model : CanonicalModel
         The controller's model (the plant unless another was given).
     x0 : ndarray
@@ -48,7 +48,7 @@ class Plan:
     """
 
     plant: Model
-    law: Law
+    law: Controller
     model: CanonicalModel
     x0: np.ndarray
     Ts: float
@@ -115,8 +115,9 @@ def make_plan(plant, law, x0, t_final, Ts, *, substeps, disturbance, controller_
 def _models(plant, law, controller_model):
     if not isinstance(plant, Model):
         raise TypeError(f"simulate: plant must be an smclab Model, got {type(plant).__name__}")
-    if not isinstance(law, Law):
-        raise TypeError(f"simulate: law must be an smclab Law, got {type(law).__name__}")
+    if not isinstance(law, Controller):
+        raise TypeError(f"simulate: law must be an smclab Law or StateLaw, got "
+                        f"{type(law).__name__}")
     model = plant if controller_model is None else controller_model
     if not isinstance(model, CanonicalModel):
         raise TypeError(f"simulate: controller_model must be an smclab Model or CascadeModel, "

@@ -328,7 +328,9 @@ def make_result(plan, t, x, u, sigma, law_states, status, *, measured_xi=None,
     -------
     SimulationResult
     """
-    reference = np.asarray(plan.law.reference(t), dtype=float) + np.zeros(t.size)
+    # a law on the measured state has no reference: it regulates, r_d = 0
+    ref = getattr(plan.law, "reference", None)
+    reference = np.zeros(t.size) + (0.0 if ref is None else np.asarray(ref(t), dtype=float))
     return SimulationResult(
         t=t, x=x, u=u, sigma=sigma, measured_xi=measured_xi, controller_model=plan.model,
         reference=reference, disturbance=disturbance, law_states=law_states, status=status,
