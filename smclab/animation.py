@@ -26,8 +26,7 @@ __all__ = ["beam_geometry", "ball_beam_frames", "animate_ball_beam", "pendulum_f
 
 
 def _run(result):
-    if result.n_runs is not None:
-        raise ValueError("animation: pass one run of a batch, result.run(i)")
+    result.single("animation")
     names = result.plant.state_names
     if names[:3] != ("r", "r_dot", "beta"):
         raise ValueError(f"animation: needs a ball-and-beam result, got states {names}")
@@ -197,8 +196,7 @@ def pendulum_frames(result, times, *, figsize=(9.0, 2.2), wheel_radius=None):
     """
     import matplotlib.pyplot as plt
 
-    if result.n_runs is not None:
-        raise ValueError("pendulum_frames: pass one run of a batch, result.run(i)")
+    result.single("pendulum_frames")
     if result.plant.state_names[:3] != ("q1", "q1_dot", "q2"):
         raise ValueError("pendulum_frames: needs an inertia-wheel pendulum result, got "
                          f"states {result.plant.state_names}")

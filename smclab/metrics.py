@@ -284,8 +284,7 @@ def tracking_metrics(result, target=None, window=None):
         settling_time, rise_time, overshoot_pct, steady_state_error, iae,
         energy, chattering_index, sigma_accuracy.
     """
-    if result.n_runs is not None:
-        raise ValueError("tracking_metrics: pass one run (result.run(i)) of a batch")
+    result.single("tracking_metrics")
     if not result.status.ok:
         raise ValueError(f"tracking_metrics: the run was stopped ({result.status})")
     t, y = result.t, result.y
@@ -325,8 +324,7 @@ def piecewise_metrics(result, times, levels, band=0.02, window=2.0):
         ``settling_time`` (from the step's start), ``overshoot_pct``,
         ``steady_state_error``.
     """
-    if result.n_runs is not None:
-        raise ValueError("piecewise_metrics: pass one run (result.run(i)) of a batch")
+    result.single("piecewise_metrics")
     if not result.status.ok:
         raise ValueError(f"piecewise_metrics: the run was stopped ({result.status})")
     edges = [*times, result.t[-1] + result.Ts]

@@ -65,8 +65,7 @@ def plot_response(results, signals=("y", "sigma", "u"), *, reference=True, tlim=
     axes = axes[:, 0]
     for ax, sig in zip(axes, signals):
         for label, res in results.items():
-            if res.n_runs is not None:
-                raise ValueError(f"plot_response: {label!r} is a batch; pass res.run(i)")
+            res.single("plot_response", label)
             ax.plot(res.t, _signal(res, sig), label=label, lw=1.0,
                     drawstyle="steps-post" if sig == "u" else "default")
         ax.set_ylabel(_ylabel(plant, sig))
@@ -131,8 +130,7 @@ def plot_comparison(results, signal="y", *, reference=True, tlim=None, zoom=None
     if not results:
         raise ValueError("plot_comparison: results is empty; pass a dict of label -> result")
     for label, res in results.items():
-        if res.n_runs is not None:
-            raise ValueError(f"plot_comparison: {label!r} is a batch; pass res.run(i)")
+        res.single("plot_comparison", label)
     labels = list(results)
     ncols = max(1, min(int(ncols), len(labels)))
     nrows = -(-len(labels) // ncols)

@@ -76,7 +76,8 @@ def test_plot_comparison_shared_range_cuts_off_no_law(runs):
 def test_plot_comparison_refuses_batches_and_empty_input(runs):
     batch = smclab.simulate(smclab.BallBeam(), gain_set("5.1", "FOSMC", "simulation").make_law(
         reference=0.22), np.tile(np.array(X0)[:, None], 2), 0.01)
-    with pytest.raises(ValueError, match="'b' is a batch; pass res.run"):
+    with pytest.raises(ValueError, match=r"plot_comparison: 'b' is a batch of 2 runs; pass "
+                                         r"one run, res.run\(i\)"):
         plot_comparison({"a": runs["FOSMC"], "b": batch})
     with pytest.raises(ValueError, match="results is empty"):
         plot_comparison({})

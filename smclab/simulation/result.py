@@ -211,6 +211,32 @@ class SimulationResult:
         """The plant output (e.g. the ball position)."""
         return self.plant.output(self.x, self.plant.params)
 
+    def single(self, owner, label=None):
+        """This result, if it is one run; else a ValueError saying how to pick one.
+
+        Parameters
+        ----------
+        owner : str
+            The function that needs one run (named in the message).
+        label : str, optional
+            The result's name among several (named in the message).
+
+        Returns
+        -------
+        SimulationResult
+            ``self``.
+
+        Raises
+        ------
+        ValueError
+            For a batch result.
+        """
+        if self.n_runs is not None:
+            what = "the result" if label is None else repr(label)
+            raise ValueError(f"{owner}: {what} is a batch of {self.n_runs} runs; pass one "
+                             "run, res.run(i)")
+        return self
+
     def run(self, i):
         """Run ``i`` of a batch as a single-run result."""
         if self.n_runs is None:
