@@ -34,7 +34,7 @@ def _run(result):
     if not finite.any():
         raise ValueError("animation: the run has no finite samples")
     last = int(np.flatnonzero(finite)[-1])
-    return result.t[:last + 1], result.x[0, :last + 1], result.x[2, :last + 1], last
+    return result.t[: last + 1], result.x[0, : last + 1], result.x[2, : last + 1], last
 
 
 def beam_geometry(r, beta, L, ball_radius=0.012):
@@ -99,8 +99,9 @@ def ball_beam_frames(result, times, *, exaggerate=1.0, figsize=(9.0, 2.6), ball_
     times = list(times)
     if not times:
         raise ValueError("ball_beam_frames: give at least one time")
-    fig, axes = plt.subplots(1, len(times), figsize=figsize, layout="constrained",
-                             squeeze=False, sharey=True)
+    fig, axes = plt.subplots(
+        1, len(times), figsize=figsize, layout="constrained", squeeze=False, sharey=True
+    )
     for ax, ti in zip(axes[0], times):
         k = int(np.argmin(np.abs(t - ti)))
         b = exaggerate * beta[k]
@@ -113,13 +114,28 @@ def ball_beam_frames(result, times, *, exaggerate=1.0, figsize=(9.0, 2.6), ball_
         ax.label_outer()
     axes[0][0].legend(loc="upper left", fontsize="small")
     if exaggerate != 1:
-        axes[0][-1].text(0.98, 0.04, f"beam angle x {exaggerate:g}", transform=axes[0][-1].transAxes,
-                         ha="right", va="bottom", fontsize="small")
+        axes[0][-1].text(
+            0.98,
+            0.04,
+            f"beam angle x {exaggerate:g}",
+            transform=axes[0][-1].transAxes,
+            ha="right",
+            va="bottom",
+            fontsize="small",
+        )
     return fig
 
 
-def animate_ball_beam(result, *, frames=30, exaggerate=1.0, figsize=(5.0, 2.4), dpi=60,
-                      ball_radius=0.012, interval=None):
+def animate_ball_beam(
+    result,
+    *,
+    frames=30,
+    exaggerate=1.0,
+    figsize=(5.0, 2.4),
+    dpi=60,
+    ball_radius=0.012,
+    interval=None,
+):
     """The run as a :class:`matplotlib.animation.FuncAnimation`.
 
     Parameters
@@ -152,8 +168,8 @@ def animate_ball_beam(result, *, frames=30, exaggerate=1.0, figsize=(5.0, 2.4), 
     ks = np.unique(np.linspace(0, t.size - 1, int(frames)).round().astype(int))
     fig, ax = plt.subplots(figsize=figsize, dpi=dpi, layout="constrained")
     _draw_setup(ax, L)
-    beam, = ax.plot([], [], color="0.3", lw=4, solid_capstyle="butt")
-    target, = ax.plot([], [], "v", color="tab:red", ms=7, label=r"$r_d$")
+    (beam,) = ax.plot([], [], color="0.3", lw=4, solid_capstyle="butt")
+    (target,) = ax.plot([], [], "v", color="tab:red", ms=7, label=r"$r_d$")
     ball = plt.Circle((0, 0), ball_radius, color="tab:blue")
     ax.add_patch(ball)
     label = ax.text(0.02, 0.92, "", transform=ax.transAxes, fontsize="small")
@@ -198,8 +214,10 @@ def pendulum_frames(result, times, *, figsize=(9.0, 2.2), wheel_radius=None):
 
     result.single("pendulum_frames")
     if result.plant.state_names[:3] != ("q1", "q1_dot", "q2"):
-        raise ValueError("pendulum_frames: needs an inertia-wheel pendulum result, got "
-                         f"states {result.plant.state_names}")
+        raise ValueError(
+            "pendulum_frames: needs an inertia-wheel pendulum result, got "
+            f"states {result.plant.state_names}"
+        )
     times = list(times)
     if not times:
         raise ValueError("pendulum_frames: give at least one time")
@@ -211,8 +229,7 @@ def pendulum_frames(result, times, *, figsize=(9.0, 2.2), wheel_radius=None):
     arm = float(np.mean(result.plant.params.l_1))
     radius = arm / 3 if wheel_radius is None else float(wheel_radius)
     reach = 1.05 * (arm + radius)
-    fig, axes = plt.subplots(1, len(times), figsize=figsize, layout="constrained",
-                             squeeze=False)
+    fig, axes = plt.subplots(1, len(times), figsize=figsize, layout="constrained", squeeze=False)
     for ax, ti in zip(axes[0], times):
         k = int(np.argmin(np.abs(t - ti)))
         centre = arm * np.array([np.sin(q1[k]), np.cos(q1[k])])

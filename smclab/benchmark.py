@@ -130,12 +130,37 @@ def _hand_loop(X0, g, m, M, L, T1, T2, T4, c1, c2, c3, K, r_d, Ts, n_steps):
                 break
             # one RK4 step with u held
             r1, v1, b1, w1 = _hand_field(r, v, b, w, u, g, m, M, L, T1, T2, T4)
-            r2, v2, b2, w2 = _hand_field(r + h / 2 * r1, v + h / 2 * v1, b + h / 2 * b1,
-                                         w + h / 2 * w1, u, g, m, M, L, T1, T2, T4)
-            r3, v3, b3, w3 = _hand_field(r + h / 2 * r2, v + h / 2 * v2, b + h / 2 * b2,
-                                         w + h / 2 * w2, u, g, m, M, L, T1, T2, T4)
-            r4, v4, b4, w4 = _hand_field(r + h * r3, v + h * v3, b + h * b3, w + h * w3, u,
-                                         g, m, M, L, T1, T2, T4)
+            r2, v2, b2, w2 = _hand_field(
+                r + h / 2 * r1,
+                v + h / 2 * v1,
+                b + h / 2 * b1,
+                w + h / 2 * w1,
+                u,
+                g,
+                m,
+                M,
+                L,
+                T1,
+                T2,
+                T4,
+            )
+            r3, v3, b3, w3 = _hand_field(
+                r + h / 2 * r2,
+                v + h / 2 * v2,
+                b + h / 2 * b2,
+                w + h / 2 * w2,
+                u,
+                g,
+                m,
+                M,
+                L,
+                T1,
+                T2,
+                T4,
+            )
+            r4, v4, b4, w4 = _hand_field(
+                r + h * r3, v + h * v3, b + h * b3, w + h * w3, u, g, m, M, L, T1, T2, T4
+            )
             r += h / 6 * (r1 + 2 * (r2 + r3) + r4)
             v += h / 6 * (v1 + 2 * (v2 + v3) + v4)
             b += h / 6 * (b1 + 2 * (b2 + b3) + b4)
@@ -146,6 +171,7 @@ def _hand_loop(X0, g, m, M, L, T1, T2, T4, c1, c2, c3, K, r_d, Ts, n_steps):
 def hand_loop():
     """:func:`_hand_loop` compiled with numba (in memory, not cached)."""
     from numba import njit
+
     field = njit(_hand_field)
     return njit(types.FunctionType(_hand_loop.__code__, {**globals(), "_hand_field": field}))
 
@@ -153,8 +179,23 @@ def hand_loop():
 def _hand_arguments(plant, law, X0, t_final, Ts):
     p = plant.params
     c1, c2, c3 = law.c
-    return (np.ascontiguousarray(X0), p.g, p.m, p.M, p.L, p.T1, p.T2, p.T4, c1, c2, c3, law.K,
-            law.reference.value, Ts, int(round(t_final / Ts)))
+    return (
+        np.ascontiguousarray(X0),
+        p.g,
+        p.m,
+        p.M,
+        p.L,
+        p.T1,
+        p.T2,
+        p.T4,
+        c1,
+        c2,
+        c3,
+        law.K,
+        law.reference.value,
+        Ts,
+        int(round(t_final / Ts)),
+    )
 
 
 #: A fresh interpreter's first compiled simulation: its time and the warm one's.
@@ -180,13 +221,19 @@ def compile_times():
     its second, each with the same new cache folder (numba imported, code generated and
     compiled or loaded)."""
     import tempfile
+
     with tempfile.TemporaryDirectory() as folder:
         env = {**os.environ, "SMCLAB_CACHE": folder}
         env.pop("NUMBA_CACHE_DIR", None)
         out = []
         for _ in range(2):
-            text = subprocess.run([sys.executable, "-c", _COMPILE_PROBE], env=env, check=True,
-                                  capture_output=True, text=True).stdout
+            text = subprocess.run(
+                [sys.executable, "-c", _COMPILE_PROBE],
+                env=env,
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
             first, warm = (float(v) for v in text.split())
             out.append(first - warm)
     return tuple(out)
@@ -203,13 +250,14 @@ def compiled_times(plant, law, x0, X0, t_final, Ts, repeat=3):
     hand_compile = time.perf_counter() - start
     one = _hand_arguments(plant, law, x0[:, None], t_final, Ts)
     many = _hand_arguments(plant, law, X0, t_final, Ts)
-    smclab.simulate(plant, law, x0, 0.01, Ts=Ts, backend="numba")     # load or compile
+    smclab.simulate(plant, law, x0, 0.01, Ts=Ts, backend="numba")  # load or compile
     runs = {
         "numba 1 run": lambda: smclab.simulate(plant, law, x0, t_final, Ts=Ts, backend="numba"),
         "hand 1 run": lambda: hand(*one),
         "numba batch": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts, backend="numba"),
-        "numba batch every 10th": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts,
-                                                          backend="numba", record_every=10),
+        "numba batch every 10th": lambda: smclab.simulate(
+            plant, law, X0, t_final, Ts=Ts, backend="numba", record_every=10
+        ),
         "hand batch": lambda: hand(*many),
     }
     best = _interleaved_best(runs, 2, lambda name: repeat if "batch" in name else 5 * repeat)
@@ -226,25 +274,40 @@ def _print_compiled(plant, law, x0, X0, t_final, Ts, numpy_single, numpy_batch, 
     cold, cached = compile_times()
     print()
     print(f"compiled loops (numba {numba.__version__}), best of several runs:")
-    rows = [("simulate(backend='numba'), 1 run", best["numba 1 run"], 1),
-            ("hand-written numba loop, 1 run", best["hand 1 run"], 1),
-            (f"simulate(backend='numba'), batch of {n} (every sample kept)",
-             best["numba batch"], n),
-            (f"simulate(backend='numba'), batch of {n} (every 10th sample kept)",
-             best["numba batch every 10th"], n),
-            (f"hand-written numba loop, batch of {n} (x, u of every sample kept)",
-             best["hand batch"], n)]
+    rows = [
+        ("simulate(backend='numba'), 1 run", best["numba 1 run"], 1),
+        ("hand-written numba loop, 1 run", best["hand 1 run"], 1),
+        (f"simulate(backend='numba'), batch of {n} (every sample kept)", best["numba batch"], n),
+        (
+            f"simulate(backend='numba'), batch of {n} (every 10th sample kept)",
+            best["numba batch every 10th"],
+            n,
+        ),
+        (
+            f"hand-written numba loop, batch of {n} (x, u of every sample kept)",
+            best["hand batch"],
+            n,
+        ),
+    ]
     _print_rows(rows, 4)
-    print(f"compile: backend {cold:.1f} s in a new interpreter with an empty cache, "
-          f"{cached:.2f} s with the cache filled; hand-written loop {best['hand compile']:.1f} s")
+    print(
+        f"compile: backend {cold:.1f} s in a new interpreter with an empty cache, "
+        f"{cached:.2f} s with the cache filled; hand-written loop {best['hand compile']:.1f} s"
+    )
     numba_r, hand_r = best["final r"]
     print(f"final ball position: backend {numba_r:.6f} m, hand-written {hand_r:.6f} m")
-    print(f"1 run, backend / hand-written:         {best['numba 1 run'] / best['hand 1 run']:6.2f}"
-          "   (issue 14: at most 5)")
-    print(f"1 run, numpy backend / numba backend:  {numpy_single / best['numba 1 run']:6.0f}"
-          "   (at least 100)")
-    print(f"batch, backend / hand-written:         {best['numba batch'] / best['hand batch']:6.2f}"
-          "   (at most 2)")
+    print(
+        f"1 run, backend / hand-written:         {best['numba 1 run'] / best['hand 1 run']:6.2f}"
+        "   (at most 5)"
+    )
+    print(
+        f"1 run, numpy backend / numba backend:  {numpy_single / best['numba 1 run']:6.0f}"
+        "   (at least 100)"
+    )
+    print(
+        f"batch, backend / hand-written:         {best['numba batch'] / best['hand batch']:6.2f}"
+        "   (at most 2)"
+    )
     print(f"batch, numpy backend / numba backend:  {numpy_batch / best['numba batch']:6.1f}")
 
 
@@ -256,10 +319,11 @@ def _hugepage_ratio(runs):
     kept; ``NUMPY_MADVISE_HUGEPAGE=0`` (numpy's switch) shows what the ratio
     is with the kernel's 4 KiB pages.
     """
-    code = ("import smclab.benchmark as b; b._print_batch_ratios(" + str(runs) + ")")
+    code = "import smclab.benchmark as b; b._print_batch_ratios(" + str(runs) + ")"
     env = {**os.environ, "NUMPY_MADVISE_HUGEPAGE": "0"}
-    out = subprocess.run([sys.executable, "-c", code], check=True, env=env,
-                         capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", code], check=True, env=env, capture_output=True, text=True
+    ).stdout
     return float(out.split()[-1])
 
 
@@ -290,20 +354,24 @@ def _memory_settings():
     time: the reason the simulator writes its recording buffers when it makes
     them (:func:`smclab.simulation.recorder._unrecorded`).
     """
+
     def chosen(path):
         try:
             text = open(path).read()
         except OSError:
             return "?"
-        return text[text.find("[") + 1:text.find("]")] if "[" in text else text.strip()
+        return text[text.find("[") + 1 : text.find("]")] if "[" in text else text.strip()
+
     thp, reporting = "/sys/kernel/mm/transparent_hugepage/", "/sys/module/page_reporting/"
-    reported = chosen(reporting + "parameters/reported_kib")      # this VM kernel's counter
+    reported = chosen(reporting + "parameters/reported_kib")  # this VM kernel's counter
     if reported.isdigit():
         pages = f"free page reporting ({int(reported) / 2**20:.0f} GiB handed back since boot)"
     else:
         pages = "free page reporting " + ("in the kernel" if os.path.isdir(reporting) else "off")
-    return (f"transparent huge pages enabled={chosen(thp + 'enabled')} "
-            f"defrag={chosen(thp + 'defrag')}; {pages}")
+    return (
+        f"transparent huge pages enabled={chosen(thp + 'enabled')} "
+        f"defrag={chosen(thp + 'defrag')}; {pages}"
+    )
 
 
 def batch_times(plant, law, X0, t_final, Ts, repeat=3, rounds=3):
@@ -312,10 +380,11 @@ def batch_times(plant, law, X0, t_final, Ts, repeat=3, rounds=3):
     Each is run `repeat` times in a row, and the three in turn `rounds` times,
     so that a machine busy for a while slows all three alike.
     """
-    runs = {"bare": lambda: bare_loop(plant, law, X0, t_final, Ts),
-            "every sample": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts),
-            "every 10th": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts,
-                                                  record_every=10)}
+    runs = {
+        "bare": lambda: bare_loop(plant, law, X0, t_final, Ts),
+        "every sample": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts),
+        "every 10th": lambda: smclab.simulate(plant, law, X0, t_final, Ts=Ts, record_every=10),
+    }
     return _interleaved_best(runs, rounds, lambda name: repeat)
 
 
@@ -341,8 +410,10 @@ def control_time(plant, law, x0, t_final, Ts):
 IMPORTS = (
     ("python -c pass (the interpreter alone)", ["-c", "pass"]),
     ("import smclab", ["-c", "import smclab"]),
-    ("import smclab, then every public name (the eager import of before)",
-     ["-c", "import smclab\nfor name in smclab.__all__: getattr(smclab, name)"]),
+    (
+        "import smclab, then every public name (the eager import of before)",
+        ["-c", "import smclab\nfor name in smclab.__all__: getattr(smclab, name)"],
+    ),
     ("from smclab.report import write_results", ["-c", "from smclab.report import write_results"]),
     ("python -m smclab --help", ["-m", "smclab", "--help"]),
 )
@@ -350,9 +421,11 @@ IMPORTS = (
 
 def import_times(repeat=5):
     """Best wall time, in seconds, of a fresh interpreter running each of :data:`IMPORTS`."""
+
     def run(arguments):
         subprocess.run([sys.executable, *arguments], check=True, stdout=subprocess.DEVNULL)
-    return {label: _best_of(lambda: run(arguments), repeat) for label, arguments in IMPORTS}
+
+    return {label: _best_of(lambda a=arguments: run(a), repeat) for label, arguments in IMPORTS}
 
 
 def _print_import_times(repeat=5):
@@ -367,10 +440,16 @@ def _print_import_times(repeat=5):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--runs", type=int, default=1000, help="batch size (default 1000)")
-    parser.add_argument("--skip-control", action="store_true",
-                        help="skip the (slow) input_output_response measurement")
-    parser.add_argument("--skip-compiled", action="store_true",
-                        help="skip the compiled backend and the hand-written numba loop")
+    parser.add_argument(
+        "--skip-control",
+        action="store_true",
+        help="skip the (slow) input_output_response measurement",
+    )
+    parser.add_argument(
+        "--skip-compiled",
+        action="store_true",
+        help="skip the compiled backend and the hand-written numba loop",
+    )
     parser.add_argument("--import-only", action="store_true", help="time the imports only")
     args = parser.parse_args(argv)
     if args.import_only:
@@ -381,7 +460,7 @@ def main(argv=None):
     x0, t_final, Ts = np.array(sp["x0"]), sp["t_final"], 1e-3
     plant = smclab.BallBeam()
     law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=sp["r_d"])
-    smclab.simulate(plant, law, x0, 0.1, Ts=Ts)            # warm-up (sympy derivation)
+    smclab.simulate(plant, law, x0, 0.1, Ts=Ts)  # warm-up (sympy derivation)
 
     single = _best_of(lambda: smclab.simulate(plant, law, x0, t_final, Ts=Ts), 3)
     X0 = _batch_x0(args.runs)
@@ -394,22 +473,29 @@ def main(argv=None):
     X0_off[:, 0] = X0[:, 0]
     off = smclab.simulate(plant, law, X0_off, t_final, Ts=Ts, record_every=10)
     assert int(np.sum(off.ok)) == 1 and max(s.t for s in off.status[1:]) < 0.1
-    stopped = _best_of(lambda: smclab.simulate(plant, law, X0_off, t_final, Ts=Ts,
-                                               record_every=10), 3)
+    stopped = _best_of(
+        lambda: smclab.simulate(plant, law, X0_off, t_final, Ts=Ts, record_every=10), 3
+    )
 
-    print(f"smclab benchmark: ball and beam, FOSMC (Table 5.1 simulation), "
-          f"{t_final:g} s at Ts = {Ts * 1e3:g} ms ({int(t_final / Ts)} samples)")
-    print(f"machine: {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} cores, Python {platform.python_version()}, "
-          f"numpy {np.__version__}, control {control.__version__}")
+    print(
+        f"smclab benchmark: ball and beam, FOSMC (Table 5.1 simulation), "
+        f"{t_final:g} s at Ts = {Ts * 1e3:g} ms ({int(t_final / Ts)} samples)"
+    )
+    print(
+        f"machine: {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"numpy {np.__version__}, control {control.__version__}"
+    )
     print(f"memory: {_memory_settings()}")
     print()
     n = args.runs
-    rows = [("smclab.simulate, 1 run", single, 1),
-            (f"bare numpy loop, batch of {n} (nothing recorded)", times["bare"], n),
-            (f"smclab.simulate, batch of {n} (every sample kept)", times["every sample"], n),
-            (f"smclab.simulate, batch of {n} (every 10th sample kept)", times["every 10th"], n),
-            (f"smclab.simulate, batch of {n}, all but one off the beam by 0.1 s", stopped, n)]
+    rows = [
+        ("smclab.simulate, 1 run", single, 1),
+        (f"bare numpy loop, batch of {n} (nothing recorded)", times["bare"], n),
+        (f"smclab.simulate, batch of {n} (every sample kept)", times["every sample"], n),
+        (f"smclab.simulate, batch of {n} (every 10th sample kept)", times["every 10th"], n),
+        (f"smclab.simulate, batch of {n}, all but one off the beam by 0.1 s", stopped, n),
+    ]
     _print_rows(rows, 3)
     if not args.skip_control:
         ctl, resp = control_time(plant, law, x0, t_final, Ts)
@@ -422,10 +508,13 @@ def main(argv=None):
     print(f"batch / bare loop, every 10th kept:     {times['every 10th'] / bare:.2f}")
     print(f"all but one off the beam / all finish:  {stopped / times['every 10th']:.2f}")
     if not args.skip_control:
-        print(f"throughput, batch vs input_output_response: "
-              f"{ctl / (times['every 10th'] / n):,.0f} x")
-        print(f"final ball position: smclab {res.x[0, 0, -1]:.4f} m, python-control "
-              f"{resp.states[0, -1]:.4f} m (r_d = {sp['r_d']:g} m)")
+        print(
+            f"throughput, batch vs input_output_response: {ctl / (times['every 10th'] / n):,.0f} x"
+        )
+        print(
+            f"final ball position: smclab {res.x[0, 0, -1]:.4f} m, python-control "
+            f"{resp.states[0, -1]:.4f} m (r_d = {sp['r_d']:g} m)"
+        )
     print(f"batch runs finished: {finished} of {args.runs}")
     if not args.skip_compiled:
         _print_compiled(plant, law, x0, X0, t_final, Ts, single, times["every sample"], n)

@@ -39,7 +39,10 @@ def data_dir() -> Path:
     if env:
         path = Path(env)
         if not path.is_dir():
-            raise DataFileError(f"SMCLAB_DATA = {env!r} is not a folder; it must name the folder of the thesis' tables")
+            raise DataFileError(
+                f"SMCLAB_DATA = {env!r} is not a folder; it must name the "
+                "folder of the thesis' tables"
+            )
         return path
     shipped = importlib.resources.files(__package__) / _SHIPPED
     if shipped.is_dir():
@@ -49,7 +52,8 @@ def data_dir() -> Path:
         return checkout
     raise DataFileError(
         f"the thesis' tables are missing: neither {shipped} (an installed smclab) nor {checkout} "
-        "(a checkout) exists; reinstall smclab, or set SMCLAB_DATA to a folder holding them")
+        "(a checkout) exists; reinstall smclab, or set SMCLAB_DATA to a folder holding them"
+    )
 
 
 def _resolve(name: str | os.PathLike) -> Path:
@@ -100,21 +104,21 @@ def read_table(name, *, required, numeric, optional=()):
             raise DataFileError(f"{path}: file is empty, expected a header row") from None
         missing = [c for c in required if c not in header]
         if missing:
-            raise DataFileError(
-                f"{path}, row 1: missing column(s) {missing}; found {header}")
+            raise DataFileError(f"{path}, row 1: missing column(s) {missing}; found {header}")
         known = set(required) | set(numeric) | set(optional)
         unknown = [c for c in header if c not in known]
         if unknown:
             raise DataFileError(
-                f"{path}, row 1: unknown column(s) {unknown}; allowed {sorted(known)}")
+                f"{path}, row 1: unknown column(s) {unknown}; allowed {sorted(known)}"
+            )
         rows = []
         for line_no, cells in enumerate(reader, start=2):
             if not any(c.strip() for c in cells):
                 continue
             if len(cells) != len(header):
                 raise DataFileError(
-                    f"{path}, row {line_no}: {len(cells)} cells, the header has "
-                    f"{len(header)}")
+                    f"{path}, row {line_no}: {len(cells)} cells, the header has {len(header)}"
+                )
             row = {"_row": line_no}
             for col, raw in zip(header, cells):
                 raw = raw.strip()
@@ -124,7 +128,8 @@ def read_table(name, *, required, numeric, optional=()):
                     row[col] = raw
                 if col in required and raw == "":
                     raise DataFileError(
-                        f"{path}, row {line_no}, column {col!r}: empty, a value is required")
+                        f"{path}, row {line_no}, column {col!r}: empty, a value is required"
+                    )
             rows.append(row)
     return rows
 
@@ -136,10 +141,12 @@ def _number(raw, path, line_no, col):
         value = float(raw)
     except ValueError:
         raise DataFileError(
-            f"{path}, row {line_no}, column {col!r}: {raw!r} is not a number") from None
+            f"{path}, row {line_no}, column {col!r}: {raw!r} is not a number"
+        ) from None
     if not math.isfinite(value):
         raise DataFileError(
-            f"{path}, row {line_no}, column {col!r}: {raw!r} is not a finite number")
+            f"{path}, row {line_no}, column {col!r}: {raw!r} is not a finite number"
+        )
     return value
 
 
@@ -163,8 +170,7 @@ def scenario(name: str, file="scenarios.toml") -> dict:
     """One scenario of :func:`read_scenarios`, with a clear error if absent."""
     all_ = read_scenarios(file)
     if name not in all_:
-        raise DataFileError(f"{_resolve(file)}: no scenario {name!r}; "
-                            f"available: {sorted(all_)}")
+        raise DataFileError(f"{_resolve(file)}: no scenario {name!r}; available: {sorted(all_)}")
     return dict(all_[name])
 
 
@@ -208,11 +214,15 @@ def errata(name="errata.toml") -> list:
             raise DataFileError(f"{path}, {label}: missing field(s) {missing}")
         unknown = [k for k in e if k not in _ERRATUM_KEYS + _ERRATUM_OPTIONAL]
         if unknown:
-            raise DataFileError(f"{path}, {label}: unknown field(s) {unknown}; allowed "
-                                f"{list(_ERRATUM_KEYS + _ERRATUM_OPTIONAL)}")
+            raise DataFileError(
+                f"{path}, {label}: unknown field(s) {unknown}; allowed "
+                f"{list(_ERRATUM_KEYS + _ERRATUM_OPTIONAL)}"
+            )
         if not isinstance(e["kind"], str) or e["kind"] not in ERRATUM_KINDS:
-            raise DataFileError(f"{path}, {label}, field 'kind': {e['kind']!r} is not one of "
-                                + ", ".join(repr(k) for k in ERRATUM_KINDS))
+            raise DataFileError(
+                f"{path}, {label}, field 'kind': {e['kind']!r} is not one of "
+                + ", ".join(repr(k) for k in ERRATUM_KINDS)
+            )
         if e["id"] in seen:
             raise DataFileError(f"{path}, {label}: the id repeats")
         seen.add(e["id"])

@@ -78,24 +78,44 @@ class Explorer:
         layout = w.Layout(width="370px")
 
         def slider(cls, description, **kw):
-            return cls(description=description, continuous_update=False, style=style,
-                       layout=layout, readout_format=".3g", **kw)
-        self.law_menu = w.Dropdown(options=list(self.rows), value=law, description="law",
-                                   style=style, layout=layout)
-        self.Ts = w.SelectionSlider(options=[(f"{1e3 * v:g} ms", v) for v in _TS_CHOICES],
-                                    value=1e-3, description="Ts", continuous_update=False,
-                                    style=style, layout=layout)
-        self.d_amplitude = slider(w.FloatSlider, "δ amplitude", value=0.2, min=0.0, max=2.0,
-                                  step=0.05)
-        self.d_offset = slider(w.FloatSlider, "δ offset", value=0.1, min=-1.0, max=1.0,
-                               step=0.05)
-        self.u_max = slider(w.FloatSlider, "|u| ≤ (0: none)", value=0.0, min=0.0, max=50.0,
-                            step=0.5)
+            return cls(
+                description=description,
+                continuous_update=False,
+                style=style,
+                layout=layout,
+                readout_format=".3g",
+                **kw,
+            )
+
+        self.law_menu = w.Dropdown(
+            options=list(self.rows), value=law, description="law", style=style, layout=layout
+        )
+        self.Ts = w.SelectionSlider(
+            options=[(f"{1e3 * v:g} ms", v) for v in _TS_CHOICES],
+            value=1e-3,
+            description="Ts",
+            continuous_update=False,
+            style=style,
+            layout=layout,
+        )
+        self.d_amplitude = slider(
+            w.FloatSlider, "δ amplitude", value=0.2, min=0.0, max=2.0, step=0.05
+        )
+        self.d_offset = slider(w.FloatSlider, "δ offset", value=0.1, min=-1.0, max=1.0, step=0.05)
+        self.u_max = slider(
+            w.FloatSlider, "|u| ≤ (0: none)", value=0.0, min=0.0, max=50.0, step=0.5
+        )
         L = float(self.plant.params.L)
         # start just inside the beam's end at most: at r = L exactly a law that first pushes
         # the ball outwards loses it at once
-        self.r0 = slider(w.FloatSlider, "r(0) (m)", value=min(float(self.x0[0]), L - 1e-3),
-                         min=0.0, max=L, step=0.005)
+        self.r0 = slider(
+            w.FloatSlider,
+            "r(0) (m)",
+            value=min(float(self.x0[0]), L - 1e-3),
+            min=0.0,
+            max=L,
+            step=0.005,
+        )
         self.gain_box = w.VBox()
         self.metrics = w.HTML()
         self.figure = w.Output(layout=w.Layout(width="470px", min_width="470px"))
@@ -104,9 +124,20 @@ class Explorer:
         self.law_menu.observe(self._law_changed, names="value")
         self._make_gain_sliders(slider)
         self._slider = slider
-        settings = w.VBox([self.law_menu, self.gain_box, w.HTML("<b>loop</b>"), self.Ts,
-                           self.d_amplitude, self.d_offset, self.u_max, self.r0, self.metrics],
-                          layout=w.Layout(width="380px", min_width="380px"))
+        settings = w.VBox(
+            [
+                self.law_menu,
+                self.gain_box,
+                w.HTML("<b>loop</b>"),
+                self.Ts,
+                self.d_amplitude,
+                self.d_offset,
+                self.u_max,
+                self.r0,
+                self.metrics,
+            ],
+            layout=w.Layout(width="380px", min_width="380px"),
+        )
         self.widget = _box_class()([settings, self.figure])
         self.widget.explorer = self
         self.update()
@@ -119,15 +150,24 @@ class Explorer:
         self.entries = _gain_entries(self.rows[self.law_menu.value].law_arguments())
         self.gain_sliders = []
         for label, _, _, value in self.entries:
-            if value > 0:      # a factor of 30 either way, on a log scale
-                s = slider(w.FloatLogSlider, label, value=value, base=10,
-                           min=np.log10(value) - 1.5, max=np.log10(value) + 1.5, step=0.02)
-            else:              # a gain the row sets to zero (STA's k2, k4)
+            if value > 0:  # a factor of 30 either way, on a log scale
+                s = slider(
+                    w.FloatLogSlider,
+                    label,
+                    value=value,
+                    base=10,
+                    min=np.log10(value) - 1.5,
+                    max=np.log10(value) + 1.5,
+                    step=0.02,
+                )
+            else:  # a gain the row sets to zero (STA's k2, k4)
                 s = slider(w.FloatSlider, label, value=value, min=0.0, max=10.0, step=0.1)
             s.observe(self._changed, names="value")
             self.gain_sliders.append(s)
-        self.gain_box.children = [w.HTML(f"<b>{self.law_menu.value} gains</b> "
-                                         "(Table 5.1 at the start)"), *self.gain_sliders]
+        self.gain_box.children = [
+            w.HTML(f"<b>{self.law_menu.value} gains</b> (Table 5.1 at the start)"),
+            *self.gain_sliders,
+        ]
 
     def _law_changed(self, change):
         self._make_gain_sliders()
@@ -140,8 +180,9 @@ class Explorer:
     def law(self):
         """The law with the sliders' gains (``strict=False``: any gains are simulated)."""
         row = self.rows[self.law_menu.value]
-        arguments = {k: np.array(v, dtype=float) if np.ndim(v) else v
-                     for k, v in row.law_arguments().items()}
+        arguments = {
+            k: np.array(v, dtype=float) if np.ndim(v) else v for k, v in row.law_arguments().items()
+        }
         for (_, name, index, _), s in zip(self.entries, self.gain_sliders):
             if index is None:
                 arguments[name] = float(s.value)
@@ -152,12 +193,21 @@ class Explorer:
     def simulate(self):
         """The run the widgets describe, with the compiled backend."""
         from .simulator import simulate
+
         d = Sinusoid(self.d_amplitude.value, 2.0, offset=self.d_offset.value)
         u_max = self.u_max.value or None
         x0 = self.x0.copy()
         x0[0] = self.r0.value
-        return simulate(self.plant, self.law(), x0, self.t_final, Ts=self.Ts.value,
-                        disturbance=d, u_max=u_max, backend="numba")
+        return simulate(
+            self.plant,
+            self.law(),
+            x0,
+            self.t_final,
+            Ts=self.Ts.value,
+            disturbance=d,
+            u_max=u_max,
+            backend="numba",
+        )
 
     def update(self):
         """Simulate and redraw."""
@@ -181,6 +231,7 @@ def _box_class():
         def __repr__(self):
             ex = getattr(self, "explorer", None)
             return repr(Placeholder(ex.law_menu.value if ex is not None else "?"))
+
     return ExplorerBox
 
 
@@ -236,20 +287,23 @@ def _metrics_html(res, r_d):
     status = res.status
     if not status.ok:
         return f"<b>stopped</b>: {status}"
-    rows = {"settling time (2 %)": f"{metrics.settling_time(res.t, res.y, r_d):.2f} s",
-            "steady-state error": f"{1e3 * metrics.steady_state_error(res.t, res.y, r_d, window=2.0):.2f} mm",
-            "energy J = ∫u² dt": f"{metrics.energy(res):.3g}",
-            "chattering index": f"{metrics.chattering_index(res, window=2.0):.3g} /s"}
-    cells = "".join(f"<tr><td>{k}</td><td style='text-align:right'>{v}</td></tr>"
-                    for k, v in rows.items())
+    steady = metrics.steady_state_error(res.t, res.y, r_d, window=2.0)
+    rows = {
+        "settling time (2 %)": f"{metrics.settling_time(res.t, res.y, r_d):.2f} s",
+        "steady-state error": f"{1e3 * steady:.2f} mm",
+        "energy J = ∫u² dt": f"{metrics.energy(res):.3g}",
+        "chattering index": f"{metrics.chattering_index(res, window=2.0):.3g} /s",
+    }
+    cells = "".join(
+        f"<tr><td>{k}</td><td style='text-align:right'>{v}</td></tr>" for k, v in rows.items()
+    )
     return f"<table>{cells}</table>"
 
 
 def _figure(res, r_d):
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(4, 1, figsize=(6.4, 5.6), dpi=72, sharex=True,
-                             layout="constrained")
+    fig, axes = plt.subplots(4, 1, figsize=(6.4, 5.6), dpi=72, sharex=True, layout="constrained")
     panels = ((res.x[0], "r (m)"), (res.x[2], "β (rad)"), (res.sigma, "σ"), (res.u, "u = ρ"))
     for ax, (signal, label) in zip(axes, panels):
         ax.plot(res.t, signal, lw=0.8)

@@ -20,27 +20,41 @@ from .laws import FOSMC, FTSMC, ISMC, SuperTwisting
 
 __all__ = ["GainSet", "gain_sets", "gain_set", "table_5_1", "TABLES"]
 
-TABLES = {"4.2": "table_4_2.csv", "4.3": "table_4_3.csv", "4.4": "table_4_4.csv",
-          "5.1": "table_5_1.csv"}
+TABLES = {
+    "4.2": "table_4_2.csv",
+    "4.3": "table_4_3.csv",
+    "4.4": "table_4_4.csv",
+    "5.1": "table_5_1.csv",
+}
 
 _COLUMNS = ("c1", "c2", "c3", "k1", "k2", "k3", "k4", "alpha", "beta", "p", "q", "K")
 
 # law -> (columns it needs, how they map onto the law's arguments)
 _LAWS = {
-    "FOSMC": (("c1", "c2", "c3", "K"),
-              lambda v: FOSMC, lambda v: dict(c=(v["c1"], v["c2"], v["c3"]), K=v["K"])),
-    "STA": (("c1", "c2", "c3", "k1", "k2", "k3", "k4"),
-            lambda v: SuperTwisting,
-            lambda v: dict(c=(v["c1"], v["c2"], v["c3"]),
-                           k=(v["k1"], v["k2"], v["k3"], v["k4"]))),
-    "ISMC": (("c1", "c2", "c3", "k1", "k2", "k3", "k4", "K"),
-             lambda v: ISMC,
-             lambda v: dict(c=(v["c1"], v["c2"], v["c3"]),
-                            k0=(v["k1"], v["k2"], v["k3"], v["k4"]), K=v["K"])),
-    "FTSMC": (("c1", "c2", "alpha", "beta", "p", "q", "K"),
-              lambda v: FTSMC,
-              lambda v: dict(c=(v["c1"], v["c2"]), alpha=v["alpha"], beta=v["beta"],
-                             p=v["p"], q=v["q"], K=v["K"])),
+    "FOSMC": (
+        ("c1", "c2", "c3", "K"),
+        lambda v: FOSMC,
+        lambda v: dict(c=(v["c1"], v["c2"], v["c3"]), K=v["K"]),
+    ),
+    "STA": (
+        ("c1", "c2", "c3", "k1", "k2", "k3", "k4"),
+        lambda v: SuperTwisting,
+        lambda v: dict(c=(v["c1"], v["c2"], v["c3"]), k=(v["k1"], v["k2"], v["k3"], v["k4"])),
+    ),
+    "ISMC": (
+        ("c1", "c2", "c3", "k1", "k2", "k3", "k4", "K"),
+        lambda v: ISMC,
+        lambda v: dict(
+            c=(v["c1"], v["c2"], v["c3"]), k0=(v["k1"], v["k2"], v["k3"], v["k4"]), K=v["K"]
+        ),
+    ),
+    "FTSMC": (
+        ("c1", "c2", "alpha", "beta", "p", "q", "K"),
+        lambda v: FTSMC,
+        lambda v: dict(
+            c=(v["c1"], v["c2"]), alpha=v["alpha"], beta=v["beta"], p=v["p"], q=v["q"], K=v["K"]
+        ),
+    ),
 }
 _SETTINGS = ("simulation", "implementation")
 
@@ -116,7 +130,9 @@ class GainSet:
             cols = [k for k in _COLUMNS if k[0] == g and k[1:].isdigit() and k in values]
             values.update(zip(cols, [values[k] for k in reversed(cols)]))
         done = ", ".join(sorted(set(groups)))
-        reading = f"{done} reversed" if self.reading == "printed" else f"{self.reading}; {done} reversed"
+        reading = (
+            f"{done} reversed" if self.reading == "printed" else f"{self.reading}; {done} reversed"
+        )
         return GainSet(self.table, self.law, self.setting, values, self.source, reading)
 
     def hurwitz_reading(self):
@@ -135,8 +151,10 @@ class GainSet:
         for gs in tried:
             if gs.make_law(strict=False).is_hurwitz:
                 return gs
-        raise ValueError(f"GainSet.hurwitz_reading: {self.label} is Hurwitz in none of the "
-                         f"readings {[g.reading for g in tried]}")
+        raise ValueError(
+            f"GainSet.hurwitz_reading: {self.label} is Hurwitz in none of the "
+            f"readings {[g.reading for g in tried]}"
+        )
 
     def make_law(self, reference=0.0, strict=True, **overrides):
         """The law with this row's gains (``overrides`` replace arguments).
@@ -164,8 +182,11 @@ def gain_sets(table=None, law=None, setting=None):
     ValueError
         If a filter names an unknown table, law or setting.
     """
-    for name, value, allowed in (("table", table, TABLES), ("law", law, _LAWS),
-                                 ("setting", setting, _SETTINGS)):
+    for name, value, allowed in (
+        ("table", table, TABLES),
+        ("law", law, _LAWS),
+        ("setting", setting, _SETTINGS),
+    ):
         if value is not None:
             validation.one_of("gain_sets", name, value, allowed)
     out = []
@@ -211,8 +232,10 @@ def gain_set(table, law=None, setting=None) -> GainSet:
     found = gain_sets(table, law, setting)
     if len(found) != 1:
         options = [f"({g.law!r}, {g.setting!r})" for g in gain_sets(table)]
-        raise ValueError(f"gain_set: table {table!r}, law {law!r}, setting {setting!r} "
-                         f"matches {len(found)} rows; table {table} has {', '.join(options)}")
+        raise ValueError(
+            f"gain_set: table {table!r}, law {law!r}, setting {setting!r} "
+            f"matches {len(found)} rows; table {table} has {', '.join(options)}"
+        )
     return found[0]
 
 
@@ -222,8 +245,9 @@ def _gain_set(table, fname, row):
     if law not in _LAWS:
         raise DataFileError(f"{where}, column 'law': {law!r} is not one of {list(_LAWS)}")
     if setting not in _SETTINGS:
-        raise DataFileError(f"{where}, column 'setting': {setting!r} is not one of "
-                            f"{list(_SETTINGS)}")
+        raise DataFileError(
+            f"{where}, column 'setting': {setting!r} is not one of {list(_SETTINGS)}"
+        )
     values = {k: row[k] for k in _COLUMNS if row.get(k) is not None}
     for col in _LAWS[law][0]:
         if col not in values:

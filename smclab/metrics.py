@@ -17,20 +17,36 @@ import numpy as np
 
 from .simulation.result import record_every_of
 
-__all__ = ["settling_time", "rise_time", "overshoot", "steady_state_error", "iae", "ise",
-           "energy", "chattering_index", "chattering_amplitude", "sigma_accuracy",
-           "harmonic_fit", "tracking_metrics", "piecewise_metrics", "dominant_frequency"]
+__all__ = [
+    "settling_time",
+    "rise_time",
+    "overshoot",
+    "steady_state_error",
+    "iae",
+    "ise",
+    "energy",
+    "chattering_index",
+    "chattering_amplitude",
+    "sigma_accuracy",
+    "harmonic_fit",
+    "tracking_metrics",
+    "piecewise_metrics",
+    "dominant_frequency",
+]
 
 
 def _prepare(t, y):
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     if t.ndim != 1 or y.shape[-1] != t.size:
-        raise ValueError(f"time has shape {t.shape} but the signal's last axis has "
-                         f"{y.shape[-1]} samples")
+        raise ValueError(
+            f"time has shape {t.shape} but the signal's last axis has {y.shape[-1]} samples"
+        )
     if np.any(np.isnan(y)):
-        raise ValueError("the signal contains NaN: the run was stopped (see its "
-                         "status); measure the runs that finished")
+        raise ValueError(
+            "the signal contains NaN: the run was stopped (see its "
+            "status); measure the runs that finished"
+        )
     return t, y
 
 
@@ -118,15 +134,18 @@ def _every_sample(fn, t, u):
     """``(t, u)`` from arrays or a result; refuse a decimated input given as an array."""
     if u is None:
         if not hasattr(t, "u"):
-            raise TypeError(f"{fn}: give the times and the input, {fn}(t, u), or a "
-                            f"SimulationResult, {fn}(res)")
+            raise TypeError(
+                f"{fn}: give the times and the input, {fn}(t, u), or a SimulationResult, {fn}(res)"
+            )
         return t.t, t.u
     m = record_every_of(u)
     if m > 1:
-        raise ValueError(f"{fn}: u was recorded every {m} samples (record_every = {m}), and "
-                         f"{fn} needs every sample; pass the result itself, "
-                         f"metrics.{fn}(res, ...), which uses the sums accumulated at every "
-                         "sample, or simulate with record_every=1")
+        raise ValueError(
+            f"{fn}: u was recorded every {m} samples (record_every = {m}), and "
+            f"{fn} needs every sample; pass the result itself, "
+            f"metrics.{fn}(res, ...), which uses the sums accumulated at every "
+            "sample, or simulate with record_every=1"
+        )
     return t, u
 
 
@@ -205,10 +224,12 @@ def _summed(result, field, fn, limit, name):
     else:
         k = int(np.argmax(_window(grid, limit)))
     if k % m:
-        raise ValueError(f"{fn}: {name} = {limit:g} s puts the limit of the sum at "
-                         f"t = {grid[k]:g} s, between the samples recorded every {m} "
-                         f"(record_every = {m}); choose a recorded time or simulate with "
-                         "record_every=1")
+        raise ValueError(
+            f"{fn}: {name} = {limit:g} s puts the limit of the sum at "
+            f"t = {grid[k]:g} s, between the samples recorded every {m} "
+            f"(record_every = {m}); choose a recorded time or simulate with "
+            "record_every=1"
+        )
     j = k // m
     if fn == "energy":
         return sums[..., j][()]
@@ -335,12 +356,15 @@ def piecewise_metrics(result, times, levels, band=0.02, window=2.0):
             continue
         t, y = result.t[sel], result.y[sel]
         y0 = float(y[0])
-        steps.append({
-            "from": y0, "to": float(level),
-            "settling_time": float(settling_time(t, y, level, band=band, y0=y0)),
-            "overshoot_pct": float(overshoot(t, y, level, y0=y0)),
-            "steady_state_error": float(steady_state_error(t, y, level, window=window)),
-        })
+        steps.append(
+            {
+                "from": y0,
+                "to": float(level),
+                "settling_time": float(settling_time(t, y, level, band=band, y0=y0)),
+                "overshoot_pct": float(overshoot(t, y, level, y0=y0)),
+                "steady_state_error": float(steady_state_error(t, y, level, window=window)),
+            }
+        )
     return steps
 
 
@@ -378,14 +402,15 @@ def dominant_frequency(t, u, window=None, nperseg=1024):
         For NaN (a stopped run), uneven sampling, fewer than 16 samples in the
         window, or a bad ``nperseg``.
     """
-    from scipy.signal import welch          # on first use: `import smclab` stays light
+    from scipy.signal import welch  # on first use: `import smclab` stays light
 
     t, u = _prepare(t, u)
     sel = _window(t, window)
     ts, us = t[sel], u[..., sel]
     if ts.size < 16:
-        raise ValueError(f"dominant_frequency: window = {window!r} s leaves {ts.size} samples; "
-                         "needs at least 16")
+        raise ValueError(
+            f"dominant_frequency: window = {window!r} s leaves {ts.size} samples; needs at least 16"
+        )
     dt = np.diff(ts)
     if not np.allclose(dt, dt[0], rtol=1e-6, atol=0.0):
         raise ValueError("dominant_frequency: t must be evenly spaced (a fixed-step run)")

@@ -88,7 +88,7 @@ def lie_derivative(expr, field, x):
     return sum((sp.diff(expr, xi) * fi for xi, fi in zip(x, field)), sp.Integer(0))
 
 
-_DERIVATIONS = {}   # Model.equations -> derivation; parameter values are bound per model
+_DERIVATIONS = {}  # Model.equations -> derivation; parameter values are bound per model
 
 
 def _derive(model):
@@ -102,8 +102,10 @@ def _derive(model):
             break
         lf.append(sp.simplify(lie_derivative(lf[i], f, x)))
     else:
-        raise ValueError(f"{type(model).__name__}: the input does not reach the output "
-                         f"{sym.h} within {len(x)} derivatives (no relative degree)")
+        raise ValueError(
+            f"{type(model).__name__}: the input does not reach the output "
+            f"{sym.h} within {len(x)} derivatives (no relative degree)"
+        )
     r = i + 1
     phi = sp.simplify(lie_derivative(lf[r - 1], f, x))
     exprs = [*lf[:r], phi, lg]
@@ -180,7 +182,7 @@ class NormalForm:
         runs = x.shape[1:]
         try:
             xi = np.array(values[:r], dtype=float)
-        except ValueError:   # a component that does not depend on x is a scalar
+        except ValueError:  # a component that does not depend on x is a scalar
             xi = None
         if xi is None or xi.shape[1:] != runs:
             xi = np.empty((r,) + runs)
@@ -212,5 +214,4 @@ class NormalForm:
         return [*self.xi_expr, self.phi_expr + self.gamma_expr * u]
 
     def __repr__(self):
-        return (f"NormalForm({type(self.model).__name__}, "
-                f"relative_degree={self.relative_degree})")
+        return f"NormalForm({type(self.model).__name__}, relative_degree={self.relative_degree})"

@@ -18,8 +18,14 @@ import sympy as sp
 from . import validation
 from .data import DataFileError, read_table
 
-__all__ = ["ParameterSet", "BallBeamParams", "BallBeamFriction", "PendulumParams",
-           "InertiaWheelParams", "ToraParams"]
+__all__ = [
+    "ParameterSet",
+    "BallBeamParams",
+    "BallBeamFriction",
+    "PendulumParams",
+    "InertiaWheelParams",
+    "ToraParams",
+]
 
 
 @dataclass(frozen=True)
@@ -31,8 +37,8 @@ class ParameterSet:
     :meth:`_derived`.
     """
 
-    _table = None          # file in data/ holding the values
-    _derived_names = ()    # names returned by _derived()
+    _table = None  # file in data/ holding the values
+    _derived_names = ()  # names returned by _derived()
 
     def __post_init__(self):
         for f in self._physical_fields():
@@ -59,14 +65,19 @@ class ParameterSet:
             If a parameter is missing or the table lists an unknown symbol.
         """
         name = name or cls._table
-        rows = read_table(name, required=("symbol", "value"), numeric=("value",),
-                          optional=("quantity", "unit", "source"))
+        rows = read_table(
+            name,
+            required=("symbol", "value"),
+            numeric=("value",),
+            optional=("quantity", "unit", "source"),
+        )
         values = {}
         for row in rows:
             sym = row["symbol"]
             if sym in values:
-                raise DataFileError(f"{name}, row {row['_row']}, column 'symbol': "
-                                    f"{sym!r} appears twice")
+                raise DataFileError(
+                    f"{name}, row {row['_row']}, column 'symbol': {sym!r} appears twice"
+                )
             values[sym] = row["value"]
         expected = [f.name for f in cls._physical_fields()]
         missing = [s for s in expected if s not in values]
@@ -74,7 +85,8 @@ class ParameterSet:
         if missing or unknown:
             raise DataFileError(
                 f"{name}: {cls.__name__} needs symbols {expected}; "
-                f"missing {missing}, unknown {unknown}")
+                f"missing {missing}, unknown {unknown}"
+            )
         return cls(**values)
 
     def replace(self, **changes):
@@ -82,9 +94,11 @@ class ParameterSet:
         names = {f.name for f in self._physical_fields()}
         bad = sorted(set(changes) - names)
         if bad:
-            raise ValueError(f"{type(self).__name__}.replace: unknown parameter(s) {bad}; "
-                             f"physical parameters are {sorted(names)} (derived ones such "
-                             "as T1 follow from them)")
+            raise ValueError(
+                f"{type(self).__name__}.replace: unknown parameter(s) {bad}; "
+                f"physical parameters are {sorted(names)} (derived ones such "
+                "as T1 follow from them)"
+            )
         return dataclasses.replace(self, **changes)
 
     def take(self, index):
@@ -92,8 +106,11 @@ class ParameterSet:
 
         Derived parameters follow. A set without arrays is returned itself.
         """
-        changes = {f.name: np.asarray(getattr(self, f.name))[index]
-                   for f in self._physical_fields() if np.ndim(getattr(self, f.name)) > 0}
+        changes = {
+            f.name: np.asarray(getattr(self, f.name))[index]
+            for f in self._physical_fields()
+            if np.ndim(getattr(self, f.name)) > 0
+        }
         return dataclasses.replace(self, **changes) if changes else self
 
     def as_dict(self, derived=True) -> dict:
@@ -114,8 +131,9 @@ class ParameterSet:
         """``N`` if some parameter is an array of N values, else ``None``."""
         sizes = {np.size(v) for v in self.as_dict().values() if np.ndim(v) > 0}
         if len(sizes) > 1:
-            raise ValueError(f"{type(self).__name__}: parameter arrays of different "
-                             f"lengths {sorted(sizes)}")
+            raise ValueError(
+                f"{type(self).__name__}: parameter arrays of different lengths {sorted(sizes)}"
+            )
         return sizes.pop() if sizes else None
 
 
@@ -151,8 +169,7 @@ class BallBeamParams(ParameterSet):
         solid_ball_inertia_ratio = 2 / 5
         return {
             "T1": p.R_m * p.J_m * p.L / (p.C_m * p.C_b * p.d) + p.J_1,
-            "T2": p.L / p.d * (p.C_m * p.C_b / p.R_m + p.C_b
-                               + p.R_m * p.J_m / (p.C_m * p.C_g)),
+            "T2": p.L / p.d * (p.C_m * p.C_b / p.R_m + p.C_b + p.R_m * p.J_m / (p.C_m * p.C_g)),
             "T3": 1 + p.C_m / p.R_m,
             "T4": 1 + solid_ball_inertia_ratio,
         }
@@ -178,11 +195,12 @@ class BallBeamFriction(ParameterSet):
     mu_r: float
     v_r: float
 
-    def __post_init__(self):   # zero friction is allowed, a zero smoothing velocity is not
+    def __post_init__(self):  # zero friction is allowed, a zero smoothing velocity is not
         for f in self._physical_fields():
             rule = "positive" if f.name.startswith("v_") else "nonnegative"
-            validation.array(type(self).__name__, f"parameter {f.name!r}",
-                             getattr(self, f.name), rule=rule)
+            validation.array(
+                type(self).__name__, f"parameter {f.name!r}", getattr(self, f.name), rule=rule
+            )
 
 
 @dataclass(frozen=True)
@@ -221,7 +239,7 @@ class InertiaWheelParams(ParameterSet):
     @staticmethod
     def _derived(p):
         return {
-            "d11": p.m_1 * p.l_c1 ** 2 + p.m_2 * p.l_1 ** 2 + p.I_1 + p.I_2,
+            "d11": p.m_1 * p.l_c1**2 + p.m_2 * p.l_1**2 + p.I_1 + p.I_2,
             "d12": p.I_2,
             "mgl": (p.m_1 * p.l_c1 + p.m_2 * p.l_1) * p.g,
         }

@@ -34,9 +34,17 @@ from .models.integrator import Integrator
 from .simulation import SimulationResult
 from .simulator import simulate
 
-__all__ = ["PlaneRuns", "simulate_plane", "convergence_time", "vector_field",
-           "STALyapunov", "sta_lyapunov", "sta_time_bound", "terminal_solution",
-           "terminal_time"]
+__all__ = [
+    "PlaneRuns",
+    "simulate_plane",
+    "convergence_time",
+    "vector_field",
+    "STALyapunov",
+    "sta_lyapunov",
+    "sta_time_bound",
+    "terminal_solution",
+    "terminal_time",
+]
 
 
 # --------------------------------------------------------------------------
@@ -74,8 +82,7 @@ class PlaneRuns:
         return convergence_time(self.t, self.sigma, self.dsigma, eps=eps, mu=self.mu)
 
 
-def simulate_plane(law, sigma0, dsigma0, t_final, Ts=1e-3, *, disturbance=None,
-                   record_every=1):
+def simulate_plane(law, sigma0, dsigma0, t_final, Ts=1e-3, *, disturbance=None, record_every=1):
     """Run an STA or SSTA law on ``sigma' = u + d`` from points of the ``(sigma, sigma')`` plane.
 
     All initial points are simulated in one batch with :func:`smclab.simulate`
@@ -125,28 +132,45 @@ def simulate_plane(law, sigma0, dsigma0, t_final, Ts=1e-3, *, disturbance=None,
     ((2, 10001), True)
     """
     if not isinstance(law, (SuperTwisting, SmoothSuperTwisting)):
-        raise TypeError(f"simulate_plane: law must be a SuperTwisting or SmoothSuperTwisting, "
-                        f"got {type(law).__name__}")
+        raise TypeError(
+            f"simulate_plane: law must be a SuperTwisting or SmoothSuperTwisting, "
+            f"got {type(law).__name__}"
+        )
     if law.order != 1:
-        raise ValueError(f"simulate_plane: the law must be for relative degree 1 (c=()), "
-                         f"got c = {tuple(law.c.tolist())}")
+        raise ValueError(
+            f"simulate_plane: the law must be for relative degree 1 (c=()), "
+            f"got c = {tuple(law.c.tolist())}"
+        )
     try:
-        s0, ds0 = np.broadcast_arrays(np.asarray(sigma0, dtype=float),
-                                      np.asarray(dsigma0, dtype=float))
+        s0, ds0 = np.broadcast_arrays(
+            np.asarray(sigma0, dtype=float), np.asarray(dsigma0, dtype=float)
+        )
     except ValueError:
-        raise ValueError(f"simulate_plane: sigma0 {np.shape(sigma0)} and dsigma0 "
-                         f"{np.shape(dsigma0)} do not broadcast to one shape") from None
+        raise ValueError(
+            f"simulate_plane: sigma0 {np.shape(sigma0)} and dsigma0 "
+            f"{np.shape(dsigma0)} do not broadcast to one shape"
+        ) from None
     s0, ds0 = np.atleast_1d(s0).ravel(), np.atleast_1d(ds0).ravel()
     if not (np.all(np.isfinite(s0)) and np.all(np.isfinite(ds0))):
         raise ValueError("simulate_plane: sigma0 and dsigma0 must be finite")
 
     r0, r_dot0 = law.reference.derivatives(0.0, 1)[:2]
-    d0 = 0.0 if disturbance is None else np.asarray(
-        disturbance(0.0) if callable(disturbance) else disturbance, dtype=float)
-    rho1_0 = ds0 - d0 + r_dot0            # the first sample's sigma' = rho1 + d - r'
+    d0 = (
+        0.0
+        if disturbance is None
+        else np.asarray(disturbance(0.0) if callable(disturbance) else disturbance, dtype=float)
+    )
+    rho1_0 = ds0 - d0 + r_dot0  # the first sample's sigma' = rho1 + d - r'
     seeded = law.with_initial_state(**_initial_states(law, s0, rho1_0))
-    res = simulate(Integrator(1), seeded, (s0 + r0)[None, :], t_final, Ts,
-                   disturbance=disturbance, record_every=record_every)
+    res = simulate(
+        Integrator(1),
+        seeded,
+        (s0 + r0)[None, :],
+        t_final,
+        Ts,
+        disturbance=disturbance,
+        record_every=record_every,
+    )
     r_dot = np.array([law.reference.derivatives(float(t), 1)[1] for t in res.t])
     d = 0.0 if res.disturbance is None else res.disturbance
     mu = 2.0 if isinstance(law, SuperTwisting) else law.mu
@@ -195,14 +219,16 @@ def convergence_time(t, sigma, dsigma, eps=1e-2, mu=2.0):
     t = np.asarray(t, dtype=float)
     sigma, dsigma = np.asarray(sigma, dtype=float), np.asarray(dsigma, dtype=float)
     if t.ndim != 1 or sigma.shape != dsigma.shape or sigma.shape[-1] != t.size:
-        raise ValueError(f"convergence_time: t {t.shape}, sigma {sigma.shape} and dsigma "
-                         f"{dsigma.shape} must share the time axis (last)")
+        raise ValueError(
+            f"convergence_time: t {t.shape}, sigma {sigma.shape} and dsigma "
+            f"{dsigma.shape} must share the time axis (last)"
+        )
     eps = validation.scalar("convergence_time", "eps", eps)
     mu = validation.scalar("convergence_time", "mu", mu)
     if mu < 2:
         raise ValueError(f"convergence_time: mu = {mu:g} must be >= 2")
     norm = np.maximum(np.abs(sigma) ** (1 / mu), np.abs(dsigma) ** (1 / (mu - 1)))
-    out = ~(norm <= eps)                       # NaN counts as outside
+    out = ~(norm <= eps)  # NaN counts as outside
     n = t.size
     last_out = np.where(out.any(-1), n - 1 - np.argmax(out[..., ::-1], -1), -1)
     idx = np.minimum(last_out + 1, n - 1)
@@ -210,7 +236,8 @@ def convergence_time(t, sigma, dsigma, eps=1e-2, mu=2.0):
 
 
 def vector_field(law, sigma, dsigma):
-    """Velocity ``(sigma', sigma'')`` of the unperturbed closed loop in the ``(sigma, sigma')`` plane.
+    """Velocity ``(sigma', sigma'')`` of the unperturbed closed loop in the ``(sigma, sigma')``
+    plane.
 
     For STA (3.17), ``sigma'' = -(k1 / (2 |sigma|^(1/2)) + k2) sigma' - k3
     sign(sigma) - k4 sigma``; for SSTA (3.19, with ``rho`` on the left),
@@ -232,8 +259,9 @@ def vector_field(law, sigma, dsigma):
     (ndarray, ndarray)
         ``sigma'`` (= `dsigma`) and ``sigma''``, broadcast together.
     """
-    sigma, dsigma = np.broadcast_arrays(np.asarray(sigma, dtype=float),
-                                        np.asarray(dsigma, dtype=float))
+    sigma, dsigma = np.broadcast_arrays(
+        np.asarray(sigma, dtype=float), np.asarray(dsigma, dtype=float)
+    )
     sgn, mag = np.sign(sigma), np.abs(sigma)
     with np.errstate(divide="ignore", invalid="ignore"):
         if isinstance(law, SuperTwisting):
@@ -245,8 +273,10 @@ def vector_field(law, sigma, dsigma):
             damping = k1 * (law.mu - 1) / law.mu * mag ** (-1 / law.mu)
             restoring = k2 * mag ** ((law.mu - 2) / law.mu) * sgn
         else:
-            raise TypeError("vector_field: law must be a SuperTwisting or a "
-                            "SmoothSuperTwisting without integrate_output")
+            raise TypeError(
+                "vector_field: law must be a SuperTwisting or a "
+                "SmoothSuperTwisting without integrate_output"
+            )
         accel = -np.where(dsigma == 0, 0.0, damping * dsigma) - restoring
     return dsigma.copy(), accel
 
@@ -303,7 +333,10 @@ class STALyapunov:
         return _quadratic(self.P, *_zeta(self.k1, sigma, dsigma))
 
     def time_bound(self, sigma, dsigma, published=False):
-        """Upper bound on the convergence time from ``(sigma, sigma')`` (s); ``inf`` if not certified."""
+        """Upper bound on the convergence time from ``(sigma, sigma')`` (s).
+
+        ``inf`` if not certified.
+        """
         gamma = self.gamma_published if published else self.gamma
         if not self.certified:
             return np.full(np.broadcast(sigma, dsigma).shape, np.inf)[()]
@@ -341,16 +374,24 @@ def sta_lyapunov(k1, k3, L=0.0, P="moreno-osorio"):
     if isinstance(P, str):
         if P != "moreno-osorio":
             raise ValueError(f"sta_lyapunov: P = {P!r} must be 'moreno-osorio' or a 2x2 matrix")
-        P = 0.5 * np.array([[4 * k3 + k1 ** 2, -k1], [-k1, 2.0]])
+        P = 0.5 * np.array([[4 * k3 + k1**2, -k1], [-k1, 2.0]])
     P = np.asarray(P, dtype=float)
     if P.shape != (2, 2) or not np.allclose(P, P.T) or np.linalg.eigvalsh(P)[0] <= 0:
-        raise ValueError(f"sta_lyapunov: P = {P.tolist()} must be a symmetric positive "
-                         "definite 2x2 matrix")
+        raise ValueError(
+            f"sta_lyapunov: P = {P.tolist()} must be a symmetric positive definite 2x2 matrix"
+        )
     a, b, c = P[0, 0], P[0, 1], P[1, 1]
     q_min = float(np.min(_q_min(k1, k3, L, a, b, c)))
     lo, hi = np.linalg.eigvalsh(P)
-    return STALyapunov(k1=k1, k3=k3, L=L, P=P, q_min=q_min, gamma=q_min / np.sqrt(hi),
-                       gamma_published=q_min * np.sqrt(lo) / hi)
+    return STALyapunov(
+        k1=k1,
+        k3=k3,
+        L=L,
+        P=P,
+        q_min=q_min,
+        gamma=q_min / np.sqrt(hi),
+        gamma_published=q_min * np.sqrt(lo) / hi,
+    )
 
 
 def sta_time_bound(sigma0, dsigma0, k1, k3, L=0.0, P="moreno-osorio", published=False):
@@ -378,8 +419,7 @@ def sta_time_bound(sigma0, dsigma0, k1, k3, L=0.0, P="moreno-osorio", published=
         Bound (s) for each point; ``inf`` where no certificate was found
         (e.g. ``L >= k3``).
     """
-    s0, ds0 = np.broadcast_arrays(np.asarray(sigma0, dtype=float),
-                                  np.asarray(dsigma0, dtype=float))
+    s0, ds0 = np.broadcast_arrays(np.asarray(sigma0, dtype=float), np.asarray(dsigma0, dtype=float))
     if not isinstance(P, str) or P != "optimal":
         return sta_lyapunov(k1, k3, L, P).time_bound(s0, ds0, published=published)
     k1 = validation.scalar("sta_time_bound", "k1", k1)
@@ -387,18 +427,18 @@ def sta_time_bound(sigma0, dsigma0, k1, k3, L=0.0, P="moreno-osorio", published=
     L = validation.scalar("sta_time_bound", "L", L, rule="nonnegative")
     z1, z2 = (np.ravel(z) for z in _zeta(k1, s0, ds0))
 
-    def bound(a, b):                         # P = [[a, b], [b, 1]]; shapes broadcast
+    def bound(a, b):  # P = [[a, b], [b, 1]]; shapes broadcast
         q = _q_min(k1, k3, L, a, b, 1.0).min(axis=0)
         lo, hi = _eig2(a, b, 1.0)
         gamma = q * (np.sqrt(lo) / hi if published else 1 / np.sqrt(hi))
-        V = a * z1 ** 2 + 2 * b * z1 * z2 + z2 ** 2
+        V = a * z1**2 + 2 * b * z1 * z2 + z2**2
         ok = (q > 0) & (lo > 0)
         return np.where(ok, 2 * np.sqrt(np.abs(V)) / np.where(ok, gamma, 1.0), np.inf)
 
     # start: the best of a grid over (a, b = f sqrt(a)) and of Moreno-Osorio's matrix
-    a_grid = np.r_[np.logspace(-2, 4, 49), (4 * k3 + k1 ** 2) / 2][:, None, None]
+    a_grid = np.r_[np.logspace(-2, 4, 49), (4 * k3 + k1**2) / 2][:, None, None]
     f_grid = np.r_[np.linspace(-0.98, 0.98, 50), -k1 / 2 / np.sqrt(a_grid[-1, 0, 0])][None, :, None]
-    grid = bound(a_grid, f_grid * np.sqrt(a_grid)).reshape(-1, z1.size)   # (50 * 51, N)
+    grid = bound(a_grid, f_grid * np.sqrt(a_grid)).reshape(-1, z1.size)  # (50 * 51, N)
     best = np.argmin(grid, axis=0)
     result = grid[best, np.arange(z1.size)]
     a0 = np.broadcast_to(a_grid, (a_grid.shape[0], f_grid.shape[1], 1)).reshape(-1)[best]
@@ -406,12 +446,18 @@ def sta_time_bound(sigma0, dsigma0, k1, k3, L=0.0, P="moreno-osorio", published=
     from scipy.optimize import minimize
 
     for i in np.flatnonzero(np.isfinite(result)):
+
         def cost(theta, i=i):
             a, f = np.exp(theta[0]), np.tanh(theta[1])
             value = bound(np.array([a]), np.array([f * np.sqrt(a)]))
             return min(float(value[i]), 1e300)
-        opt = minimize(cost, [np.log(a0[i]), np.arctanh(f0[i])], method="Nelder-Mead",
-                       options={"xatol": 1e-6, "fatol": 1e-9})
+
+        opt = minimize(
+            cost,
+            [np.log(a0[i]), np.arctanh(f0[i])],
+            method="Nelder-Mead",
+            options={"xatol": 1e-6, "fatol": 1e-9},
+        )
         result[i] = min(result[i], opt.fun)
     return result.reshape(s0.shape)[()]
 
@@ -424,12 +470,12 @@ def _zeta(k1, sigma, dsigma):
 
 
 def _quadratic(P, z1, z2):
-    return P[0, 0] * z1 ** 2 + 2 * P[0, 1] * z1 * z2 + P[1, 1] * z2 ** 2
+    return P[0, 0] * z1**2 + 2 * P[0, 1] * z1 * z2 + P[1, 1] * z2**2
 
 
 def _eig2(a, b, c):
     """Eigenvalues (low, high) of the symmetric 2x2 ``[[a, b], [b, c]]``, elementwise."""
-    mid, rad = (a + c) / 2, np.sqrt(((a - c) / 2) ** 2 + b ** 2)
+    mid, rad = (a + c) / 2, np.sqrt(((a - c) / 2) ** 2 + b**2)
     return mid - rad, mid + rad
 
 
@@ -520,9 +566,9 @@ def terminal_time(S0, alpha, beta, p, q, eps=0.0):
         if beta == 0:
             t = np.log(S / eps) / alpha
         elif alpha == 0:
-            t = (S ** r - eps ** r) / (beta * r)
+            t = (S**r - eps**r) / (beta * r)
         else:
-            t = np.log((alpha * S ** r + beta) / (alpha * eps ** r + beta)) / (alpha * r)
+            t = np.log((alpha * S**r + beta) / (alpha * eps**r + beta)) / (alpha * r)
     return np.where(S <= eps, 0.0, t)[()]
 
 

@@ -37,8 +37,15 @@ def _as_dict(results):
     return {getattr(results.law, "name", "run"): results}
 
 
-def plot_response(results, signals=("y", "sigma", "u"), *, reference=True, tlim=None,
-                  figsize=(8.0, 6.0), title=None):
+def plot_response(
+    results,
+    signals=("y", "sigma", "u"),
+    *,
+    reference=True,
+    tlim=None,
+    figsize=(8.0, 6.0),
+    title=None,
+):
     """Output, sliding variable and control of one or several single-run results.
 
     Parameters
@@ -60,14 +67,20 @@ def plot_response(results, signals=("y", "sigma", "u"), *, reference=True, tlim=
     results = _as_dict(results)
     first = next(iter(results.values()))
     plant = first.plant
-    fig, axes = plt.subplots(len(signals), 1, sharex=True, figsize=figsize,
-                             layout="constrained", squeeze=False)
+    fig, axes = plt.subplots(
+        len(signals), 1, sharex=True, figsize=figsize, layout="constrained", squeeze=False
+    )
     axes = axes[:, 0]
     for ax, sig in zip(axes, signals):
         for label, res in results.items():
             res.single("plot_response", label)
-            ax.plot(res.t, _signal(res, sig), label=label, lw=1.0,
-                    drawstyle="steps-post" if sig == "u" else "default")
+            ax.plot(
+                res.t,
+                _signal(res, sig),
+                label=label,
+                lw=1.0,
+                drawstyle="steps-post" if sig == "u" else "default",
+            )
         ax.set_ylabel(_ylabel(plant, sig))
         ax.grid(True, alpha=0.3)
         if sig == "y" and reference:
@@ -92,8 +105,18 @@ def law_color(label):
     return LAW_COLORS[max(keys, key=len)] if keys else None
 
 
-def plot_comparison(results, signal="y", *, reference=True, tlim=None, zoom=None, ncols=2,
-                    styles=None, figsize=None, title=None):
+def plot_comparison(
+    results,
+    signal="y",
+    *,
+    reference=True,
+    tlim=None,
+    zoom=None,
+    ncols=2,
+    styles=None,
+    figsize=None,
+    title=None,
+):
     """One signal of several laws: all overlaid on top, then one panel per law.
 
     The pattern of the thesis' comparison figures (Figs. 5.1-5.7): the overlay
@@ -134,18 +157,23 @@ def plot_comparison(results, signal="y", *, reference=True, tlim=None, zoom=None
     labels = list(results)
     ncols = max(1, min(int(ncols), len(labels)))
     nrows = -(-len(labels) // ncols)
-    top = ["overlay"] * ncols if zoom is None else \
-        ["overlay"] * max(1, ncols - ncols // 2) + ["zoom"] * max(1, ncols // 2)
+    top = (
+        ["overlay"] * ncols
+        if zoom is None
+        else ["overlay"] * max(1, ncols - ncols // 2) + ["zoom"] * max(1, ncols // 2)
+    )
     if zoom is not None and ncols == 1:
         top = ["overlay", "zoom"]
         ncols = 2
-    grid = [top] + [[labels[r * ncols + c] if r * ncols + c < len(labels) else "."
-                     for c in range(ncols)] for r in range(nrows)]
+    grid = [top] + [
+        [labels[r * ncols + c] if r * ncols + c < len(labels) else "." for c in range(ncols)]
+        for r in range(nrows)
+    ]
     if figsize is None:
         figsize = (9.0, 2.6 * (nrows + 1))
     fig, ax = plt.subplot_mosaic(grid, figsize=figsize, layout="constrained", empty_sentinel=".")
     panels = [ax[label] for label in labels]
-    for axis in panels[1:]:          # shared before drawing: the limits hold every panel's data
+    for axis in panels[1:]:  # shared before drawing: the limits hold every panel's data
         axis.sharex(panels[0])
         axis.sharey(panels[0])
     first = results[labels[0]]
@@ -156,13 +184,17 @@ def plot_comparison(results, signal="y", *, reference=True, tlim=None, zoom=None
         if style["color"] is None:
             del style["color"]
         sel = slice(None) if window is None else (res.t >= window[0]) & (res.t <= window[1])
-        axis.plot(res.t[sel], _signal(res, signal)[sel], label=label,
-                  drawstyle="steps-post" if signal == "u" else "default", **style)
+        axis.plot(
+            res.t[sel],
+            _signal(res, signal)[sel],
+            label=label,
+            drawstyle="steps-post" if signal == "u" else "default",
+            **style,
+        )
 
     def finish(axis, window, legend):
         if signal == "y" and reference:
-            sel = slice(None) if window is None else \
-                (first.t >= window[0]) & (first.t <= window[1])
+            sel = slice(None) if window is None else (first.t >= window[0]) & (first.t <= window[1])
             axis.plot(first.t[sel], first.reference[sel], "k--", lw=0.8, label=r"$r_d$")
         axis.grid(True, alpha=0.3)
         axis.set_xlabel("time (s)")
@@ -200,14 +232,18 @@ def _signal(res, sig):
     names = res.plant.state_names
     if sig in names:
         return res.x[names.index(sig)]
-    raise ValueError(f"plot_response: unknown signal {sig!r}; use 'y', 'sigma', 'u' or "
-                     f"one of the states {names}")
+    raise ValueError(
+        f"plot_response: unknown signal {sig!r}; use 'y', 'sigma', 'u' or one of the states {names}"
+    )
 
 
 def _ylabel(plant, sig):
     if sig == "y":
-        i = plant.state_names.index(plant.output_name) if plant.output_name in \
-            plant.state_names else None
+        i = (
+            plant.state_names.index(plant.output_name)
+            if plant.output_name in plant.state_names
+            else None
+        )
         unit = plant.state_units[i] if i is not None else "-"
         return f"{plant.output_name} ({unit})"
     if sig == "u":
@@ -237,8 +273,14 @@ def plot_poles(laws, *, figsize=(6.0, 4.5), title="nominal closed-loop poles"):
     for (label, law), mk in zip(laws.items(), markers * 3):
         p = np.asarray(law.poles())
         state = "Hurwitz" if law.is_hurwitz else "NOT Hurwitz"
-        ax.plot(p.real, p.imag, mk, ms=8, mfc="none" if law.is_hurwitz else None,
-                label=f"{label} ({state})")
+        ax.plot(
+            p.real,
+            p.imag,
+            mk,
+            ms=8,
+            mfc="none" if law.is_hurwitz else None,
+            label=f"{label} ({state})",
+        )
     ax.axvline(0, color="k", lw=0.8)
     ax.axhline(0, color="k", lw=0.5)
     lo, hi = ax.get_xlim()

@@ -16,8 +16,15 @@ import numpy as np
 
 from . import validation
 
-__all__ = ["Reference", "Constant", "Piecewise", "Sinusoid", "FunctionReference",
-           "as_reference", "sinusoid"]
+__all__ = [
+    "Reference",
+    "Constant",
+    "Piecewise",
+    "Sinusoid",
+    "FunctionReference",
+    "as_reference",
+    "sinusoid",
+]
 
 
 def sinusoid(t, amplitude, omega, offset, phase):
@@ -121,8 +128,10 @@ class Piecewise(Reference):
         self.times = np.asarray(times, dtype=float)
         self.levels = np.asarray(levels, dtype=float)
         if self.times.ndim != 1 or self.times.shape != self.levels.shape or not len(self.times):
-            raise ValueError(f"Piecewise: times {list(self.times)} and levels "
-                             f"{list(self.levels)} must be 1-D and of equal, nonzero length")
+            raise ValueError(
+                f"Piecewise: times {list(self.times)} and levels "
+                f"{list(self.levels)} must be 1-D and of equal, nonzero length"
+            )
         if np.any(np.diff(self.times) <= 0):
             raise ValueError(f"Piecewise: times {list(self.times)} must increase strictly")
         if not (np.all(np.isfinite(self.times)) and np.all(np.isfinite(self.levels))):
@@ -169,12 +178,18 @@ class Sinusoid(Reference):
     """
 
     def __init__(self, amplitude, omega, offset=0.0, phase=0.0):
-        for name, value in (("amplitude", amplitude), ("omega", omega), ("offset", offset),
-                            ("phase", phase)):
+        for name, value in (
+            ("amplitude", amplitude),
+            ("omega", omega),
+            ("offset", offset),
+            ("phase", phase),
+        ):
             v = np.asarray(value, dtype=float) if not isinstance(value, str) else None
             if v is None or v.ndim > 1 or not np.all(np.isfinite(v)):
-                raise ValueError(f"Sinusoid: {name} = {value!r} must be a finite number or a "
-                                 "1-D array of finite numbers (one per run)")
+                raise ValueError(
+                    f"Sinusoid: {name} = {value!r} must be a finite number or a "
+                    "1-D array of finite numbers (one per run)"
+                )
             setattr(self, name, v if v.ndim else float(v))
 
     @property
@@ -192,12 +207,12 @@ class Sinusoid(Reference):
             out = np.empty((n + 1, arg.size))
             out[0] = self.offset + self.amplitude * np.sin(arg)
             for k in range(1, n + 1):
-                out[k] = self.amplitude * self.omega ** k * np.sin(arg + k * math.pi / 2)
+                out[k] = self.amplitude * self.omega**k * np.sin(arg + k * math.pi / 2)
             return out
         arg = self.omega * t + self.phase
         out = [self.offset + self.amplitude * math.sin(arg)]
         for k in range(1, n + 1):
-            out.append(self.amplitude * self.omega ** k * math.sin(arg + k * math.pi / 2))
+            out.append(self.amplitude * self.omega**k * math.sin(arg + k * math.pi / 2))
         return out
 
     def __call__(self, t):
@@ -205,10 +220,14 @@ class Sinusoid(Reference):
 
     def __repr__(self):
         if self.per_run:
-            return (f"Sinusoid(amplitude={self.amplitude!r}, omega={self.omega!r}, "
-                    f"offset={self.offset!r}, phase={self.phase!r})")
-        return (f"Sinusoid(amplitude={self.amplitude:g}, omega={self.omega:g}, "
-                f"offset={self.offset:g}, phase={self.phase:g})")
+            return (
+                f"Sinusoid(amplitude={self.amplitude!r}, omega={self.omega!r}, "
+                f"offset={self.offset!r}, phase={self.phase!r})"
+            )
+        return (
+            f"Sinusoid(amplitude={self.amplitude:g}, omega={self.omega:g}, "
+            f"offset={self.offset:g}, phase={self.phase:g})"
+        )
 
 
 class FunctionReference(Reference):
@@ -223,8 +242,9 @@ class FunctionReference(Reference):
 
     def __init__(self, fn):
         if not callable(fn):
-            raise TypeError(f"reference must be a number, a callable or a Reference, "
-                            f"got {type(fn).__name__}")
+            raise TypeError(
+                f"reference must be a number, a callable or a Reference, got {type(fn).__name__}"
+            )
         self.fn = fn
 
     def derivatives(self, t, n):
@@ -255,11 +275,12 @@ def as_reference(ref) -> Reference:
         For a :class:`Sinusoid` with one value per run (a disturbance's).
     """
     if isinstance(ref, Sinusoid) and ref.per_run:
-        raise ValueError(f"reference = {ref!r} has one value per run; a reference's "
-                         "values must be numbers (one-per-run values are for a disturbance)")
+        raise ValueError(
+            f"reference = {ref!r} has one value per run; a reference's "
+            "values must be numbers (one-per-run values are for a disturbance)"
+        )
     if isinstance(ref, Reference):
         return ref
     if isinstance(ref, (int, float, np.integer, np.floating)):
         return Constant(ref)
     return FunctionReference(ref)
-

@@ -52,9 +52,20 @@ import numpy as np
 
 from . import validation
 
-__all__ = ["Sensor", "ExactState", "Quantizer", "GaussianNoise", "BackwardDifference",
-           "LevantDifferentiator", "Chain", "rig_sensor", "quantize", "add_noise",
-           "backward_difference", "levant_update"]
+__all__ = [
+    "Sensor",
+    "ExactState",
+    "Quantizer",
+    "GaussianNoise",
+    "BackwardDifference",
+    "LevantDifferentiator",
+    "Chain",
+    "rig_sensor",
+    "quantize",
+    "add_noise",
+    "backward_difference",
+    "levant_update",
+]
 
 
 # -- argument checking ----------------------------------------------------------------
@@ -62,12 +73,15 @@ def _pairs(owner, pairs):
     try:
         pairs = tuple((int(p), int(v)) for p, v in pairs)
     except (TypeError, ValueError):
-        raise ValueError(f"{owner}: pairs = {pairs!r} must be a sequence of "
-                         "(position index, velocity index) pairs") from None
+        raise ValueError(
+            f"{owner}: pairs = {pairs!r} must be a sequence of "
+            "(position index, velocity index) pairs"
+        ) from None
     flat = [i for pair in pairs for i in pair]
     if not pairs or min(flat) < 0 or len(set(flat)) != len(flat):
-        raise ValueError(f"{owner}: pairs = {pairs!r} must be non-empty, with distinct "
-                         "state indices >= 0")
+        raise ValueError(
+            f"{owner}: pairs = {pairs!r} must be non-empty, with distinct state indices >= 0"
+        )
     return pairs
 
 
@@ -76,8 +90,9 @@ def _state(owner, x, needed):
     if x.ndim not in (1, 2):
         raise ValueError(f"{owner}: the state must have shape (n,) or (n, N), got {x.shape}")
     if needed >= x.shape[0]:
-        raise ValueError(f"{owner}: uses state index {needed}, but the state has only "
-                         f"{x.shape[0]} components")
+        raise ValueError(
+            f"{owner}: uses state index {needed}, but the state has only {x.shape[0]} components"
+        )
     return x
 
 
@@ -198,8 +213,7 @@ class Quantizer(Sensor):
 
     def __init__(self, step, index=0):
         self.index = validation.indices("Quantizer", "index", index)
-        self.step = validation.array("Quantizer", "step", step, length=len(self.index),
-                                     per="index")
+        self.step = validation.array("Quantizer", "step", step, length=len(self.index), per="index")
 
     def measure(self, t, state, x):
         y = _state("Quantizer", x, max(self.index)).copy()
@@ -233,8 +247,9 @@ class GaussianNoise(Sensor):
 
     def __init__(self, std, index=0, seed=0):
         self.index = validation.indices("GaussianNoise", "index", index)
-        self.std = validation.array("GaussianNoise", "std", std, length=len(self.index),
-                                    per="index", rule="nonnegative")
+        self.std = validation.array(
+            "GaussianNoise", "std", std, length=len(self.index), per="index", rule="nonnegative"
+        )
         if isinstance(seed, bool) or not isinstance(seed, (numbers.Integral, np.integer)):
             raise TypeError(f"GaussianNoise: seed = {seed!r} must be an integer")
         self.seed = int(seed)
@@ -246,7 +261,7 @@ class GaussianNoise(Sensor):
 
     def measure(self, t, state, x):
         y = _state("GaussianNoise", x, max(self.index)).copy()
-        bits = np.random.PCG64(0)          # any seed: the state is replaced at once
+        bits = np.random.PCG64(0)  # any seed: the state is replaced at once
         bits.state = state["generator"]
         rng = np.random.Generator(bits)
         runs = state["runs"]
@@ -272,8 +287,10 @@ class _Differentiator(Sensor):
 
     def check_period(self, Ts):
         if abs(Ts - self.Ts) > 1e-9 * self.Ts:
-            raise ValueError(f"{self.name}: built for Ts = {self.Ts:g} s, but the controller "
-                             f"samples every {Ts:g} s; give it the controller's sample period")
+            raise ValueError(
+                f"{self.name}: built for Ts = {self.Ts:g} s, but the controller "
+                f"samples every {Ts:g} s; give it the controller's sample period"
+            )
 
     def _tick(self, state, t):
         """Whether ``t`` is the first sample; checks that samples come every Ts."""
@@ -284,7 +301,8 @@ class _Differentiator(Sensor):
                 raise ValueError(
                     f"{self.name}: called at t = {t:.6g} s, {dt:.6g} s after the previous "
                     f"sample, but it was built for Ts = {self.Ts:g} s; give it the "
-                    "controller's sample period")
+                    "controller's sample period"
+                )
         return last is None
 
     def _incoming(self, x):
@@ -328,9 +346,12 @@ class BackwardDifference(_Differentiator):
         y = self._incoming(x)
         first = self._tick(state, t)
         positions = np.array([y[p] for p, _ in self.pairs])
-        for j, (p, v) in enumerate(self.pairs):
-            y[v] = self._first_velocity(y, v) if first else \
-                backward_difference(positions[j], state["previous"][j], self.Ts)
+        for j, (_, v) in enumerate(self.pairs):
+            y[v] = (
+                self._first_velocity(y, v)
+                if first
+                else backward_difference(positions[j], state["previous"][j], self.Ts)
+            )
         return y, {"t": t, "previous": positions}
 
     def __repr__(self):
@@ -395,14 +416,15 @@ class LevantDifferentiator(_Differentiator):
             z = np.array([[y[p], self._first_velocity(y, v)] for p, v in self.pairs])
         z_new = np.empty_like(z)
         for j, (p, v) in enumerate(self.pairs):
-            z_new[j, 0], z_new[j, 1] = levant_update(*z[j], y[p], self.Ts, lam0, lam1,
-                                                     self.L[j])
+            z_new[j, 0], z_new[j, 1] = levant_update(*z[j], y[p], self.Ts, lam0, lam1, self.L[j])
             y[v] = z_new[j, 1]
         return y, {"t": t, "z": z_new}
 
     def __repr__(self):
-        return (f"LevantDifferentiator(Ts={self.Ts:g}, L={self.L.tolist()}, "
-                f"pairs={list(self.pairs)}, lambdas={self.lambdas})")
+        return (
+            f"LevantDifferentiator(Ts={self.Ts:g}, L={self.L.tolist()}, "
+            f"pairs={list(self.pairs)}, lambdas={self.lambdas})"
+        )
 
 
 class Chain(Sensor):
@@ -459,8 +481,15 @@ class Chain(Sensor):
 _VELOCITY = ("backward", "levant", "exact")
 
 
-def rig_sensor(velocity="backward", *, Ts, resolution, angle_resolution=None, L=(1.0, 1.0),
-               pairs=((0, 1), (2, 3))):
+def rig_sensor(
+    velocity="backward",
+    *,
+    Ts,
+    resolution,
+    angle_resolution=None,
+    L=(1.0, 1.0),
+    pairs=((0, 1), (2, 3)),
+):
     """The GBB1004's measurement chain: quantised positions, estimated velocities.
 
     Parameters
@@ -488,14 +517,17 @@ def rig_sensor(velocity="backward", *, Ts, resolution, angle_resolution=None, L=
 
     Examples
     --------
-    >>> [type(s).__name__ for s in rig_sensor(("levant", "backward"), Ts=2e-3, resolution=1e-3).stages]
+    >>> chain = rig_sensor(("levant", "backward"), Ts=2e-3, resolution=1e-3)
+    >>> [type(s).__name__ for s in chain.stages]
     ['Quantizer', 'BackwardDifference', 'LevantDifferentiator']
     """
     pairs = _pairs("rig_sensor", pairs)
     kinds = (velocity,) * len(pairs) if isinstance(velocity, str) else tuple(velocity)
     if len(kinds) != len(pairs) or any(k not in _VELOCITY for k in kinds):
-        raise ValueError(f"rig_sensor: velocity = {velocity!r} must be one of {_VELOCITY} "
-                         f"or one of them per pair ({len(pairs)})")
+        raise ValueError(
+            f"rig_sensor: velocity = {velocity!r} must be one of {_VELOCITY} "
+            f"or one of them per pair ({len(pairs)})"
+        )
     Ls = validation.array("rig_sensor", "L", L, length=len(pairs), per="pair")
     stages = []
     steps = [(pairs[0][0], resolution)]

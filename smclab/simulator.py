@@ -24,10 +24,27 @@ __all__ = ["simulate", "BACKENDS"]
 BACKENDS = {"numpy": run_numpy, "numba": run_compiled}
 
 
-def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
-             controller_model=None, sensor=None, u_max=None, record_every=1, t0=0.0,
-             divergence_bound=1e6, gamma_min=None, progress=False, raise_on_failure=False,
-             state_disturbance=None, backend="numpy"):
+def simulate(
+    plant,
+    law,
+    x0,
+    t_final,
+    Ts=1e-3,
+    *,
+    substeps=1,
+    disturbance=None,
+    controller_model=None,
+    sensor=None,
+    u_max=None,
+    record_every=1,
+    t0=0.0,
+    divergence_bound=1e6,
+    gamma_min=None,
+    progress=False,
+    raise_on_failure=False,
+    state_disturbance=None,
+    backend="numpy",
+):
     """Simulate a sampled-data sliding-mode loop, one run or a batch.
 
     Parameters
@@ -105,10 +122,24 @@ def simulate(plant, law, x0, t_final, Ts=1e-3, *, substeps=1, disturbance=None,
     (True, 0.22)
     """
     validation.one_of("simulate", "backend", backend, tuple(BACKENDS))
-    plan = make_plan(plant, law, x0, t_final, Ts, substeps=substeps, disturbance=disturbance,
-                     controller_model=controller_model, sensor=sensor, u_max=u_max,
-                     record_every=record_every, t0=t0, divergence_bound=divergence_bound,
-                     gamma_min=gamma_min, progress=progress, raise_on_failure=raise_on_failure,
-                     state_disturbance=state_disturbance)
+    plan = make_plan(
+        plant,
+        law,
+        x0,
+        t_final,
+        Ts,
+        substeps=substeps,
+        disturbance=disturbance,
+        controller_model=controller_model,
+        sensor=sensor,
+        u_max=u_max,
+        record_every=record_every,
+        t0=t0,
+        divergence_bound=divergence_bound,
+        gamma_min=gamma_min,
+        progress=progress,
+        raise_on_failure=raise_on_failure,
+        state_disturbance=state_disturbance,
+    )
     result = BACKENDS[backend](plan)
     return result.check() if plan.raise_on_failure else result

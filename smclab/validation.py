@@ -81,22 +81,29 @@ def array(owner, name, values, *, length=None, per=None, rule="positive"):
     try:
         arr = np.atleast_1d(np.asarray(values, dtype=float))
     except (TypeError, ValueError):
-        raise TypeError(f"{owner}: {name} = {values!r} must be a number or a sequence of "
-                        "numbers") from None
+        raise TypeError(
+            f"{owner}: {name} = {values!r} must be a number or a sequence of numbers"
+        ) from None
     if arr.ndim != 1:
         raise ValueError(f"{owner}: {name} = {values!r} must be a number or a 1-D sequence")
     if per is not None and arr.size == 1 and length is not None:
         arr = np.repeat(arr, length)
     elif length is not None and arr.size != length:
-        wanted = (f"be a number or one value per {per} ({length})" if per
-                  else f"have {length} entries, has {arr.size}")
+        wanted = (
+            f"be a number or one value per {per} ({length})"
+            if per
+            else f"have {length} entries, has {arr.size}"
+        )
         raise ValueError(f"{owner}: {name} = {_shown(values)} must {wanted}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{owner}: {name} = {_shown(values)} must be finite")
     if test is not None and not np.all(test(arr)):
         i = int(np.argmin(test(arr)))
-        where = (f"{name}[{i}] = {arr[i]:g} {words} ({name} = {_shown(arr)})" if np.ndim(values)
-                 else f"{name} = {_shown(values)} {words}")
+        where = (
+            f"{name}[{i}] = {arr[i]:g} {words} ({name} = {_shown(arr)})"
+            if np.ndim(values)
+            else f"{name} = {_shown(values)} {words}"
+        )
         raise ValueError(f"{owner}: {where}")
     return arr
 
@@ -111,17 +118,25 @@ def scalar(owner, name, value, rule="positive"):
     ValueError
         If it is not finite or breaks the rule.
     """
-    if isinstance(value, bool) or not (isinstance(value, numbers.Real)
-                                       or (isinstance(value, np.ndarray) and value.ndim == 0
-                                           and np.issubdtype(value.dtype, np.number))):
+    if isinstance(value, bool) or not (
+        isinstance(value, numbers.Real)
+        or (
+            isinstance(value, np.ndarray)
+            and value.ndim == 0
+            and np.issubdtype(value.dtype, np.number)
+        )
+    ):
         raise TypeError(f"{owner}: {name} = {value!r} must be a number")
     return float(array(owner, name, value, rule=rule)[0])
 
 
 def count(owner, name, value, minimum=1):
     """A whole number ``>= minimum`` as an int (a bool is not one)."""
-    if isinstance(value, bool) or not isinstance(value, (numbers.Integral, np.integer)) \
-            or value < minimum:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (numbers.Integral, np.integer))
+        or value < minimum
+    ):
         raise ValueError(f"{owner}: {name} = {value!r} must be an integer >= {minimum}")
     return int(value)
 
@@ -151,8 +166,9 @@ def finite(owner, name, value):
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"{owner}: {name} = {value!r} must be a number or an array of "
-                        "numbers") from None
+        raise TypeError(
+            f"{owner}: {name} = {value!r} must be a number or an array of numbers"
+        ) from None
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{owner}: {name} = {value!r} must be finite")
     return arr
@@ -169,10 +185,14 @@ def odd_exponents(owner, p, q):
     for name, value in (("p", p), ("q", q)):
         whole = isinstance(value, numbers.Real) and float(value).is_integer()
         if not whole or value <= 0 or int(value) % 2 == 0:
-            raise ValueError(f"{owner}: {name} = {value!r} must be an odd positive integer "
-                             "(p, q odd positive integers with p < q)")
+            raise ValueError(
+                f"{owner}: {name} = {value!r} must be an odd positive integer "
+                "(p, q odd positive integers with p < q)"
+            )
         out.append(int(value))
     if out[0] >= out[1]:
-        raise ValueError(f"{owner}: p = {out[0]} must be smaller than q = {out[1]} "
-                         "(p, q odd positive integers with p < q)")
+        raise ValueError(
+            f"{owner}: p = {out[0]} must be smaller than q = {out[1]} "
+            "(p, q odd positive integers with p < q)"
+        )
     return tuple(out)

@@ -19,23 +19,34 @@ from pathlib import Path
 
 __all__ = ["cache_dir", "load_module", "numba"]
 
-_MODULES = {}    # source hash -> imported module, for this process
+_MODULES = {}  # source hash -> imported module, for this process
 
 
 def cache_dir() -> Path:
-    """The cache folder: ``$SMCLAB_CACHE``, else ``~/.cache/smclab``."""
+    """The cache folder: ``$SMCLAB_CACHE``, else ``~/.cache/smclab``.
+
+    Returns
+    -------
+    pathlib.Path
+    """
     env = os.environ.get("SMCLAB_CACHE")
     return Path(env).expanduser() if env else Path.home() / ".cache" / "smclab"
 
 
 def numba():
     """numba, imported on first use with its cache inside :func:`cache_dir` unless
-    ``NUMBA_CACHE_DIR`` says otherwise."""
+    ``NUMBA_CACHE_DIR`` says otherwise.
+
+    Returns
+    -------
+    module
+        The numba package.
+    """
     if "numba" not in sys.modules:
         os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir() / "numba"))
     try:
         import numba as nb
-    except ImportError:   # pragma: no cover - numba is a pinned dependency
+    except ImportError:  # pragma: no cover - numba is a pinned dependency
         raise ImportError("simulate(backend='numba') needs numba: pip install numba") from None
     return nb
 
@@ -46,6 +57,15 @@ def load_module(source: str):
     The file name is a hash of the source and numba's version, so a change of
     either gives a new module (and numba compiles again); the same source in a
     new interpreter finds its file and numba's cached machine code.
+
+    Parameters
+    ----------
+    source : str
+        The generated module's text.
+
+    Returns
+    -------
+    module
     """
     nb = numba()
     digest = hashlib.sha256(f"{nb.__version__}\n{source}".encode()).hexdigest()[:20]
@@ -58,10 +78,10 @@ def load_module(source: str):
     if not path.exists() or path.read_text() != source:
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(source)
-        os.replace(tmp, path)          # atomic: another process never sees half a file
+        os.replace(tmp, path)  # atomic: another process never sees half a file
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module          # numba finds a function's module by name
+    sys.modules[name] = module  # numba finds a function's module by name
     spec.loader.exec_module(module)
     _MODULES[digest] = module
     return module

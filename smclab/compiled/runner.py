@@ -4,22 +4,27 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..reference import Sinusoid
 from ..models.base import Model
 from ..normal_form import NormalForm
-from ..simulation.result import (STOP_CODES, RunStatus, diverged_reason, make_result,
-                                 singular_reason)
+from ..reference import Sinusoid
+from ..simulation.result import STOP_CODES, RunStatus, diverged_reason, make_result, singular_reason
 from . import codegen
 from .cache import load_module
 
 __all__ = ["run_compiled", "SUPPORTED"]
 
 #: The laws with a kernel, by class name (what the error messages list).
-SUPPORTED = ("FOSMC", "SuperTwisting", "SmoothSuperTwisting (integrate_output=False)", "ISMC",
-             "FTSMC", "PolePlacement")
+SUPPORTED = (
+    "FOSMC",
+    "SuperTwisting",
+    "SmoothSuperTwisting (integrate_output=False)",
+    "ISMC",
+    "FTSMC",
+    "PolePlacement",
+)
 
 _OWNER = "simulate(backend='numba')"
-_SOURCES = {}     # LoopSpec -> generated source, so that sympy prints it once per process
+_SOURCES = {}  # LoopSpec -> generated source, so that sympy prints it once per process
 
 
 def run_compiled(plan):
@@ -55,14 +60,23 @@ def run_compiled(plan):
     d_kind, D = _disturbance(disturbance, N)
     W = _state_disturbance(state_disturbance, n, N)
     from .sensors import sensor_arguments, sensor_stages
+
     stages = sensor_stages(sensor)
     sensor_args, noise = sensor_arguments(sensor, stages, plan.n_steps, plan.runs_shape, N)
 
     spec = codegen.LoopSpec(
-        equations=plant.equations, canonical=codegen.canonical_expressions(nf),
-        domain=codegen.domain_conditions(plant), control=kernel.control,
-        initial=kernel.initial, sigma=kernel.sigma, n_gains=len(kernel.gains), n_states=ns,
-        stages=stages, disturbance=d_kind, state_disturbance=W is not None)
+        equations=plant.equations,
+        canonical=codegen.canonical_expressions(nf),
+        domain=codegen.domain_conditions(plant),
+        control=kernel.control,
+        initial=kernel.initial,
+        sigma=kernel.sigma,
+        n_gains=len(kernel.gains),
+        n_states=ns,
+        stages=stages,
+        disturbance=d_kind,
+        state_disturbance=W is not None,
+    )
     source = _SOURCES.get(spec)
     if source is None:
         source = _SOURCES[spec] = codegen.module_source(spec)
@@ -80,22 +94,46 @@ def run_compiled(plan):
     every = plan.record_every
     n_rec = plan.n_steps // every + 1
     out = dict(
-        out_x=np.empty((N, n_rec, n)), out_xi=np.empty((N, n_rec, r if stages else 0)),
-        out_u=np.empty((N, n_rec)), out_sigma=np.empty((N, n_rec)),
+        out_x=np.empty((N, n_rec, n)),
+        out_xi=np.empty((N, n_rec, r if stages else 0)),
+        out_u=np.empty((N, n_rec)),
+        out_sigma=np.empty((N, n_rec)),
         out_d=np.empty((N, n_rec if disturbance is not None else 0)),
         out_law=np.empty((ns, N, n_rec)),
         out_energy=np.empty((N, n_rec if every > 1 else 0)),
-        out_var=np.empty((N, n_rec if every > 1 else 0)))
+        out_var=np.empty((N, n_rec if every > 1 else 0)),
+    )
     code, k_stop = np.zeros(N, dtype=np.int64), np.zeros(N, dtype=np.int64)
     x_stop, v_stop = np.zeros((N, n)), np.zeros((N, 2))
     DT = np.diff(t) if every > 1 else np.zeros(1)
     gains = [np.ascontiguousarray(g, dtype=float) if np.ndim(g) else g for g in kernel.gains]
     module.simulate_runs(
-        X0, P, PC, R, *gains, INIT, INIT_SET, *D, W if W is not None else np.zeros((N, n)),
-        DT, plan.Ts, plan.t0, plan.n_steps, plan.substeps, every,
-        -1.0 if plan.u_max is None else plan.u_max, plan.divergence_bound,
-        -1.0 if plan.gamma_min is None else plan.gamma_min, *sensor_args, noise,
-        *out.values(), code, k_stop, x_stop, v_stop)
+        X0,
+        P,
+        PC,
+        R,
+        *gains,
+        INIT,
+        INIT_SET,
+        *D,
+        W if W is not None else np.zeros((N, n)),
+        DT,
+        plan.Ts,
+        plan.t0,
+        plan.n_steps,
+        plan.substeps,
+        every,
+        -1.0 if plan.u_max is None else plan.u_max,
+        plan.divergence_bound,
+        -1.0 if plan.gamma_min is None else plan.gamma_min,
+        *sensor_args,
+        noise,
+        *out.values(),
+        code,
+        k_stop,
+        x_stop,
+        v_stop,
+    )
     return _result(plan, out, code, k_stop, x_stop, v_stop, disturbance is not None, stages)
 
 
@@ -103,17 +141,21 @@ def _kernel(law):
     """The law's kernel (:meth:`~smclab.laws.base.Law.kernel`): what the compiled loop runs."""
     kernel = law.kernel() if callable(getattr(law, "kernel", None)) else None
     if kernel is None:
-        raise ValueError(f"{_OWNER}: the law {type(law).__name__} ({law.name}) has no compiled "
-                         f"form; supported: {', '.join(SUPPORTED)}. Use backend='numpy'")
+        raise ValueError(
+            f"{_OWNER}: the law {type(law).__name__} ({law.name}) has no compiled "
+            f"form; supported: {', '.join(SUPPORTED)}. Use backend='numpy'"
+        )
     return kernel
 
 
 def _normal_form(model):
     nf = getattr(model, "normal_form", None)
     if not isinstance(model, Model) or not isinstance(nf, NormalForm):
-        raise ValueError(f"{_OWNER}: the controller's model must be a plant model (its "
-                         f"input-output canonical form), got {type(model).__name__}; the "
-                         "Case-1 CascadeModel runs with backend='numpy'")
+        raise ValueError(
+            f"{_OWNER}: the controller's model must be a plant model (its "
+            f"input-output canonical form), got {type(model).__name__}; the "
+            "Case-1 CascadeModel runs with backend='numpy'"
+        )
     return nf
 
 
@@ -131,9 +173,11 @@ def _disturbance(d, N):
     if isinstance(d, Sinusoid):
         return "sinusoid", tuple(_per_run(v, N) for v in d.values())
     if callable(d):
-        raise ValueError(f"{_OWNER}: the disturbance {d!r} is a Python function, which the "
-                         "compiled loop cannot call; supported: a number, one number per run "
-                         "or smclab.Sinusoid (or use backend='numpy')")
+        raise ValueError(
+            f"{_OWNER}: the disturbance {d!r} is a Python function, which the "
+            "compiled loop cannot call; supported: a number, one number per run "
+            "or smclab.Sinusoid (or use backend='numpy')"
+        )
     return "constant", (_per_run(d, N), zero, zero, zero)
 
 
@@ -141,9 +185,11 @@ def _state_disturbance(w, n, N):
     if w is None:
         return None
     if callable(w):
-        raise ValueError(f"{_OWNER}: state_disturbance {w!r} is a Python function, which the "
-                         f"compiled loop cannot call; supported: an array of shape ({n},) or "
-                         f"({n}, N) (or use backend='numpy')")
+        raise ValueError(
+            f"{_OWNER}: state_disturbance {w!r} is a Python function, which the "
+            f"compiled loop cannot call; supported: an array of shape ({n},) or "
+            f"({n}, N) (or use backend='numpy')"
+        )
     w = np.asarray(w, dtype=float)
     return np.ascontiguousarray(np.broadcast_to(w.reshape(n, -1), (n, N)).T)
 
@@ -186,8 +232,11 @@ def _result(plan, out, code, k_stop, x_stop, v_stop, has_d, stages):
             if c == 1:
                 reason = diverged_reason(plan.plant, x, plan.divergence_bound)
             else:
-                plant = plan.plant if single or plan.plant.params.batch_size is None \
+                plant = (
+                    plan.plant
+                    if single or plan.plant.params.batch_size is None
                     else plan.plant.take([i])
+                )
                 violated = plant.domain_violations(x if single else x[:, None])
                 constraint, _, value = violated[0]
                 reason = constraint.message(np.asarray(value).reshape(-1)[0])
@@ -195,12 +244,19 @@ def _result(plan, out, code, k_stop, x_stop, v_stop, has_d, stages):
     every = plan.record_every
     n_rec = out["out_u"].shape[1]
     t_rec = plan.t0 + plan.Ts * every * np.arange(n_rec)
-    law_states = {name: shaped(out["out_law"][j], False)
-                  for j, name in enumerate(plan.law.state_names)}
+    law_states = {
+        name: shaped(out["out_law"][j], False) for j, name in enumerate(plan.law.state_names)
+    }
     return make_result(
-        plan, t_rec, shaped(out["out_x"], True), shaped(out["out_u"], False),
-        shaped(out["out_sigma"], False), law_states, statuses[0] if single else statuses,
+        plan,
+        t_rec,
+        shaped(out["out_x"], True),
+        shaped(out["out_u"], False),
+        shaped(out["out_sigma"], False),
+        law_states,
+        statuses[0] if single else statuses,
         measured_xi=shaped(out["out_xi"], True) if stages else None,
         disturbance=shaped(out["out_d"], False) if has_d else None,
         u_energy=shaped(out["out_energy"], False) if every > 1 else None,
-        u_variation=shaped(out["out_var"], False) if every > 1 else None)
+        u_variation=shaped(out["out_var"], False) if every > 1 else None,
+    )

@@ -23,16 +23,34 @@ from .. import sensors as S
 
 __all__ = ["sensor_stages", "sensor_arguments", "sensor_functions", "sensor_blocks"]
 
-_KINDS = {S.ExactState: "exact", S.Quantizer: "quantizer", S.GaussianNoise: "noise",
-          S.BackwardDifference: "backward", S.LevantDifferentiator: "levant"}
+_KINDS = {
+    S.ExactState: "exact",
+    S.Quantizer: "quantizer",
+    S.GaussianNoise: "noise",
+    S.BackwardDifference: "backward",
+    S.LevantDifferentiator: "levant",
+}
 
 #: The function of :mod:`smclab.sensors` each kind of stage calls at every sample.
-_FUNCTIONS = {"quantizer": S.quantize, "noise": S.add_noise,
-              "backward": S.backward_difference, "levant": S.levant_update}
+_FUNCTIONS = {
+    "quantizer": S.quantize,
+    "noise": S.add_noise,
+    "backward": S.backward_difference,
+    "levant": S.levant_update,
+}
 
 
 def sensor_stages(sensor):
     """``((kind, structure), ...)`` of `sensor`'s stages (empty without a sensor).
+
+    Parameters
+    ----------
+    sensor : Sensor or None
+        The plan's sensor.
+
+    Returns
+    -------
+    tuple of (str, tuple)
 
     Raises
     ------
@@ -46,10 +64,12 @@ def sensor_stages(sensor):
     for s in stages:
         kind = _KINDS.get(type(s))
         if kind is None:
-            raise ValueError(f"simulate(backend='numba'): the sensor stage {s!r} cannot be "
-                             "compiled; supported: ExactState, Quantizer, GaussianNoise, "
-                             "BackwardDifference, LevantDifferentiator and chains of them "
-                             "(or use backend='numpy')")
+            raise ValueError(
+                f"simulate(backend='numba'): the sensor stage {s!r} cannot be "
+                "compiled; supported: ExactState, Quantizer, GaussianNoise, "
+                "BackwardDifference, LevantDifferentiator and chains of them "
+                "(or use backend='numpy')"
+            )
         if kind in ("quantizer", "noise"):
             structure = tuple(s.index)
         elif kind == "exact":
@@ -61,7 +81,25 @@ def sensor_stages(sensor):
 
 
 def sensor_arguments(sensor, stages, n_steps, runs_shape, N):
-    """The stages' numbers (one float array each) and the noise table ``(n_steps + 1, m, N)``."""
+    """The stages' numbers (one float array each) and the noise table ``(n_steps + 1, m, N)``.
+
+    Parameters
+    ----------
+    sensor : Sensor
+        The plan's sensor.
+    stages : tuple
+        Its :func:`sensor_stages`.
+    n_steps : int
+        Samples after the first.
+    runs_shape : tuple
+        ``()`` for one run, ``(N,)`` for a batch (the shape the noise is drawn in).
+    N : int
+        Number of runs.
+
+    Returns
+    -------
+    (tuple of ndarray, ndarray)
+    """
     if not stages:
         return (), np.zeros((1, 1, 1))
     objs = sensor.stages if type(sensor) is S.Chain else (sensor,)
@@ -86,7 +124,17 @@ def sensor_arguments(sensor, stages, n_steps, runs_shape, N):
 
 
 def sensor_functions(stages):
-    """The functions of :mod:`smclab.sensors` that :func:`sensor_blocks`' lines call."""
+    """The functions of :mod:`smclab.sensors` that :func:`sensor_blocks`' lines call.
+
+    Parameters
+    ----------
+    stages : tuple
+        :func:`sensor_stages` of the sensor.
+
+    Returns
+    -------
+    tuple of callable
+    """
     return tuple(dict.fromkeys(_FUNCTIONS[kind] for kind, _ in stages if kind in _FUNCTIONS))
 
 
@@ -100,6 +148,16 @@ def sensor_blocks(stages):
 
     The measured state is ``xm``, from the plant state ``x``, at sample ``k``
     of run ``run``.
+
+    Parameters
+    ----------
+    stages : tuple
+        :func:`sensor_stages` of the sensor.
+
+    Returns
+    -------
+    (list of str, list of str, list of str)
+        The declarations, the per-run reset and the per-sample measurement.
     """
     decl, reset, measure = [], [], ["for i in range(n):", "    xm[i] = x[i]"]
     offset = 0
@@ -110,8 +168,9 @@ def sensor_blocks(stages):
                 measure.append(f"xm[{i}] = quantize(xm[{i}], {a}[{j}])")
         elif kind == "noise":
             for j, i in enumerate(data):
-                measure.append(f"xm[{i}] = add_noise(xm[{i}], {a}[{j}], "
-                               f"NOISE[k, {offset + j}, run])")
+                measure.append(
+                    f"xm[{i}] = add_noise(xm[{i}], {a}[{j}], NOISE[k, {offset + j}, run])"
+                )
             offset += len(data)
         elif kind == "backward":
             pairs, initial = data
@@ -124,22 +183,29 @@ def sensor_blocks(stages):
                 measure.append(f"    xm[{v}] = {_first_velocity(v, initial)}")
             measure.append("else:")
             for j, (_, v) in enumerate(pairs):
-                measure.append(f"    xm[{v}] = backward_difference(bd{s}_pos[{j}], "
-                               f"bd{s}_prev[{j}], {a}[0])")
-            measure += [f"for j in range({len(pairs)}):", f"    bd{s}_prev[j] = bd{s}_pos[j]",
-                        f"bd{s}_first = False"]
+                measure.append(
+                    f"    xm[{v}] = backward_difference(bd{s}_pos[{j}], bd{s}_prev[{j}], {a}[0])"
+                )
+            measure += [
+                f"for j in range({len(pairs)}):",
+                f"    bd{s}_prev[j] = bd{s}_pos[j]",
+                f"bd{s}_first = False",
+            ]
         elif kind == "levant":
             pairs, initial = data
             decl += [f"lv{s}_z = np.empty(({len(pairs)}, 2))"]
             reset.append(f"lv{s}_first = True")
             measure.append(f"if lv{s}_first:")
             for j, (p, v) in enumerate(pairs):
-                measure += [f"    lv{s}_z[{j}, 0] = xm[{p}]",
-                            f"    lv{s}_z[{j}, 1] = {_first_velocity(v, initial)}"]
+                measure += [
+                    f"    lv{s}_z[{j}, 0] = xm[{p}]",
+                    f"    lv{s}_z[{j}, 1] = {_first_velocity(v, initial)}",
+                ]
             measure.append(f"lv{s}_first = False")
             for j, (p, v) in enumerate(pairs):
                 z = f"lv{s}_z[{j}, 0], lv{s}_z[{j}, 1]"
-                measure += [f"{z} = levant_update({z}, xm[{p}], {a}[0], {a}[1], {a}[2], "
-                            f"{a}[{3 + j}])",
-                            f"xm[{v}] = lv{s}_z[{j}, 1]"]
+                measure += [
+                    f"{z} = levant_update({z}, xm[{p}], {a}[0], {a}[1], {a}[2], {a}[{3 + j}])",
+                    f"xm[{v}] = lv{s}_z[{j}, 1]",
+                ]
     return decl, reset, measure

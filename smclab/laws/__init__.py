@@ -4,8 +4,8 @@ and Chapter 2's classical laws on the measured state (:mod:`.classical`)."""
 from .adaptive import AdaptiveISMC
 from .antiwindup import AntiWindupISMC
 from .base import Law, LawOutput, SurfaceLaw
-from .classical import LQR, CollocatedPFL, EnergySwingUp, NonCollocatedPFL, StateLaw
 from .cascade import CascadeForm, CascadeISMC, CascadeModel
+from .classical import LQR, CollocatedPFL, EnergySwingUp, NonCollocatedPFL, StateLaw
 from .fosmc import FOSMC
 from .ftsmc import FTSMC
 from .ismc import ISMC
@@ -13,8 +13,27 @@ from .linear import PolePlacement, chain_of_integrators, place_gains
 from .super_twisting import SmoothSuperTwisting, SuperTwisting
 from .terminal_ismc import TerminalISMC
 
-__all__ = ["Law", "LawOutput", "SurfaceLaw", "CascadeForm", "CascadeISMC", "CascadeModel",
-           "FOSMC", "SuperTwisting", "SmoothSuperTwisting", "ISMC", "FTSMC",
-           "PolePlacement", "chain_of_integrators", "place_gains",
-           "AntiWindupISMC", "AdaptiveISMC", "TerminalISMC",
-           "StateLaw", "LQR", "CollocatedPFL", "NonCollocatedPFL", "EnergySwingUp"]
+__all__ = [
+    "Law",
+    "LawOutput",
+    "SurfaceLaw",
+    "CascadeForm",
+    "CascadeISMC",
+    "CascadeModel",
+    "FOSMC",
+    "SuperTwisting",
+    "SmoothSuperTwisting",
+    "ISMC",
+    "FTSMC",
+    "PolePlacement",
+    "chain_of_integrators",
+    "place_gains",
+    "AntiWindupISMC",
+    "AdaptiveISMC",
+    "TerminalISMC",
+    "StateLaw",
+    "LQR",
+    "CollocatedPFL",
+    "NonCollocatedPFL",
+    "EnergySwingUp",
+]

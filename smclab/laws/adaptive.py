@@ -54,14 +54,21 @@ class AdaptiveISMC(ISMCVariant):
         self.K_min = validation.scalar(self.name, "K_min", K_min)
         self.K_max = validation.scalar(self.name, "K_max", K_max)
         if not self.K_min <= self.K <= self.K_max:
-            raise ValueError(f"{self.name}: need K_min <= K <= K_max, got K_min = {self.K_min:g}, "
-                             f"K = {self.K:g}, K_max = {self.K_max:g}")
+            raise ValueError(
+                f"{self.name}: need K_min <= K <= K_max, got K_min = {self.K_min:g}, "
+                f"K = {self.K:g}, K_max = {self.K_max:g}"
+            )
         self.rate = validation.scalar(self.name, "rate", rate)
         self.epsilon = validation.scalar(self.name, "epsilon", epsilon)
 
     def gains(self):
-        return {**super().gains(), "K_min": self.K_min, "K_max": self.K_max,
-                "rate": self.rate, "epsilon": self.epsilon}
+        return {
+            **super().gains(),
+            "K_min": self.K_min,
+            "K_max": self.K_max,
+            "rate": self.rate,
+            "epsilon": self.epsilon,
+        }
 
     def _initial_state(self, e, form):
         state = super()._initial_state(e, form)
@@ -70,10 +77,19 @@ class AdaptiveISMC(ISMCVariant):
 
     def _evaluate(self, e, r_n, state, form):
         K = np.clip(state["K"], self.K_min, self.K_max)
-        u, sigma, z_rate = ismc_control(self.c, self.k0, K, state["z"], e, r_n,   # (4.34), K
-                                        form.phi, form.gamma)                      # adapted
+        u, sigma, z_rate = ismc_control(
+            self.c,
+            self.k0,
+            K,
+            state["z"],
+            e,
+            r_n,  # (4.34), K
+            form.phi,
+            form.gamma,
+        )  # adapted
         mag = np.abs(sigma)
         k_rate = self.rate * mag * np.sign(mag - self.epsilon)
-        k_rate = np.where(((K <= self.K_min) & (k_rate < 0)) | ((K >= self.K_max) & (k_rate > 0)),
-                          0.0, k_rate)
+        k_rate = np.where(
+            ((K <= self.K_min) & (k_rate < 0)) | ((K >= self.K_max) & (k_rate > 0)), 0.0, k_rate
+        )
         return LawOutput(u, sigma, {"z": z_rate, "K": k_rate})

@@ -63,6 +63,7 @@ class AntiWindupISMC(ISMCVariant):
         gamma, drift = form.gamma, form.phi - r_n
         room = np.maximum(np.abs(gamma) * self.u_max - self.K, 0.0)
         limited = np.clip(-self.k0 @ e, drift - room, drift + room)
-        u, sigma, z_rate = ismc_with_nominal(self.c, self.K, state["z"], e, limited, r_n,
-                                             form.phi, gamma)
+        u, sigma, z_rate = ismc_with_nominal(
+            self.c, self.K, state["z"], e, limited, r_n, form.phi, gamma
+        )
         return LawOutput(np.clip(u, -self.u_max, self.u_max), sigma, {"z": z_rate})

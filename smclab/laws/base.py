@@ -81,6 +81,18 @@ def hurwitz_roots(coeffs):
     """Roots of a polynomial (highest power first) and whether all have Re < 0.
 
     Uses python-control, so a notebook can show the same poles with its tools.
+
+    Parameters
+    ----------
+    coeffs : array_like
+        The coefficients, highest power first.
+
+    Returns
+    -------
+    roots : ndarray of complex
+        Sorted.
+    hurwitz : bool
+        Whether all have negative real part.
     """
     import control
 
@@ -131,7 +143,7 @@ class Controller:
 
     def __init__(self, strict=True):
         self.strict = bool(strict)
-        self.initial = {}      # internal states' starting values chosen by the user
+        self.initial = {}  # internal states' starting values chosen by the user
 
     def polynomial(self):
         """Characteristic polynomial (highest power first) of the nominal closed loop."""
@@ -174,7 +186,8 @@ class Controller:
                 f"{self.name}: {what} gives the characteristic polynomial "
                 f"{poly_string(self.polynomial())} with roots "
                 f"{', '.join(f'{r:.4g}' for r in roots)}; not all have negative real part "
-                "(not Hurwitz). Pass strict=False to simulate it anyway.")
+                "(not Hurwitz). Pass strict=False to simulate it anyway."
+            )
 
     def with_initial_state(self, **states):
         """A copy of the law whose internal states start at the given values.
@@ -194,8 +207,9 @@ class Controller:
         """
         unknown = sorted(set(states) - set(self.state_names))
         if unknown:
-            raise ValueError(f"{self.name}: no internal state(s) {unknown}; it has "
-                             f"{list(self.state_names)}")
+            raise ValueError(
+                f"{self.name}: no internal state(s) {unknown}; it has {list(self.state_names)}"
+            )
         for k, v in states.items():
             validation.finite(self.name, f"initial {k}", v)
         new = copy.copy(self)
@@ -295,10 +309,12 @@ class Law(Controller):
         """
         kernel = self._arithmetic()
         if kernel is None:
-            raise NotImplementedError(f"{type(self).__name__} defines neither kernel() nor "
-                                      "_evaluate()")
-        out = kernel.control(*kernel.gains, *(state[name] for name in self.state_names), e,
-                             r_n, form.phi, form.gamma)
+            raise NotImplementedError(
+                f"{type(self).__name__} defines neither kernel() nor _evaluate()"
+            )
+        out = kernel.control(
+            *kernel.gains, *(state[name] for name in self.state_names), e, r_n, form.phi, form.gamma
+        )
         if kernel.sigma:
             u, sigma, *rates = out
         else:
@@ -316,15 +332,18 @@ class Law(Controller):
             raise ValueError(
                 f"{self.name} with these gains is written for relative degree "
                 f"{self.order}, but the output of {type(normal_form.model).__name__} has "
-                f"relative degree {r}")
+                f"relative degree {r}"
+            )
         self._check_extras(getattr(normal_form, "extras_names", ()))
 
     def _check_extras(self, names):
         missing = [k for k in self.needs_extras if k not in names]
         if missing:
-            raise TypeError(f"{self.name} needs the canonical form's {missing}, which this "
-                            "form does not supply: simulate with "
-                            "controller_model=CascadeModel(plant)")
+            raise TypeError(
+                f"{self.name} needs the canonical form's {missing}, which this "
+                "form does not supply: simulate with "
+                "controller_model=CascadeModel(plant)"
+            )
 
     def errors(self, t, xi):
         """Tracking errors ``e_i = xi_i - r_d^(i-1)`` and the feed-forward ``r_d^(n)``."""
@@ -353,8 +372,9 @@ class Law(Controller):
         e, _ = self.errors(t, form.xi)
         runs = np.shape(e)[1:]
         state = self._initial_state(e, form)
-        state.update({k: np.asarray(v, dtype=float) + np.zeros(runs)
-                      for k, v in self.initial.items()})
+        state.update(
+            {k: np.asarray(v, dtype=float) + np.zeros(runs) for k, v in self.initial.items()}
+        )
         return {k: np.array(v, dtype=float) for k, v in state.items()}
 
     def evaluate(self, t, state, form):
@@ -387,9 +407,16 @@ class SurfaceLaw(Law):
     FOSMC, STA and SSTA slide on (5.6) with ``m = n - 1``; FTSMC's ``S`` (5.29)
     stops one order earlier, ``m = n - 2``. The nominal closed loop is the
     surface's own dynamics, ``s^m + c_m s^(m-1) + ... + c_1``.
+
+    Parameters
+    ----------
+    c : sequence of float
+        ``(c_1, ..., c_m)``, positive (finite with ``strict=False``) and Hurwitz.
+    reference, strict
+        See :class:`Law`.
     """
 
-    _order_above_surface = 1   # n - m
+    _order_above_surface = 1  # n - m
 
     def __init__(self, c, reference=0.0, strict=True):
         super().__init__(reference, strict)

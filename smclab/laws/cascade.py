@@ -75,7 +75,7 @@ from .ismc import ISMC
 
 __all__ = ["CascadeForm", "CascadeModel", "CascadeISMC"]
 
-_DERIVATIONS = {}   # Model.equations -> the Case-1 derivation of those equations
+_DERIVATIONS = {}  # Model.equations -> the Case-1 derivation of those equations
 
 #: What :meth:`CascadeForm.evaluate` puts in :attr:`CanonicalForm.extras`.
 EXTRAS = ("f1_x3", "f2", "b", "F_rest")
@@ -89,23 +89,37 @@ def _derive(model):
     if len(x) != 4:
         raise ValueError(f"CascadeForm: {name} has {len(x)} states; (4.7) has 4")
     x1, x2, x3, x4 = x
-    checks = [(f[0] - x2, "x1' = x2"), (f[2] - x4, "x3' = x4"), (g[0], "x1' free of rho"),
-              (g[1], "x2' free of rho"), (g[2], "x3' free of rho")]
+    checks = [
+        (f[0] - x2, "x1' = x2"),
+        (f[2] - x4, "x3' = x4"),
+        (g[0], "x1' free of rho"),
+        (g[1], "x2' free of rho"),
+        (g[2], "x3' free of rho"),
+    ]
     for expr, what in checks:
         if sp.simplify(expr) != 0:
-            raise ValueError(f"CascadeForm: {name} is not in the cascaded form (4.7): "
-                             f"needs {what}")
+            raise ValueError(f"CascadeForm: {name} is not in the cascaded form (4.7): needs {what}")
     f1, f2, b = f[1], f[3], g[3]
     if sp.simplify(sp.diff(f1, x4)) != 0:
-        raise ValueError(f"CascadeForm: f1 of {name} depends on x4, so e4 of (4.14) "
-                         "would not be the third derivative of x1")
+        raise ValueError(
+            f"CascadeForm: f1 of {name} depends on x4, so e4 of (4.14) "
+            "would not be the third derivative of x1"
+        )
     f1_x3 = sp.diff(f1, x3)
     if sp.simplify(f1_x3) == 0:
         raise ValueError(f"CascadeForm: df1/dx3 = 0 for {name} (Assumption 4.3 fails)")
     e4 = sp.diff(f1, x1) * x2 + sp.diff(f1, x2) * f1 + f1_x3 * x4
     F = sp.simplify(lie_derivative(e4, f, x))
-    d = {"f1": f1, "f2": f2, "b": b, "e": [x1, x2, f1, e4], "f1_x3": f1_x3, "F": F,
-         "a": sp.simplify(lie_derivative(e4, g, x)), "F_rest": sp.simplify(F - f1_x3 * f2)}
+    d = {
+        "f1": f1,
+        "f2": f2,
+        "b": b,
+        "e": [x1, x2, f1, e4],
+        "f1_x3": f1_x3,
+        "F": F,
+        "a": sp.simplify(lie_derivative(e4, g, x)),
+        "F_rest": sp.simplify(F - f1_x3 * f2),
+    }
     exprs = [*d["e"], d["F"], d["a"], f1_x3, f2, b, d["F_rest"]]
     free = set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(x)
     d["params"] = tuple(sorted(free, key=lambda s: s.name))
@@ -164,8 +178,9 @@ class CascadeForm:
     def _values(self, x):
         x = np.asarray(x, dtype=float)
         runs = x.shape[1:]
-        vals = [np.asarray(v, dtype=float) + np.zeros(runs)
-                for v in self._fn(x, self._param_values)]
+        vals = [
+            np.asarray(v, dtype=float) + np.zeros(runs) for v in self._fn(x, self._param_values)
+        ]
         return np.array(vals[:4]), vals[4:]
 
     def evaluate(self, x):
@@ -185,8 +200,9 @@ class CascadeForm:
         CanonicalForm
         """
         e, (F, a, *pieces) = self._values(x)
-        return CanonicalForm(e, F, a, MappingProxyType(dict(zip(EXTRAS, pieces))),
-                             np.asarray(x, dtype=float))
+        return CanonicalForm(
+            e, F, a, MappingProxyType(dict(zip(EXTRAS, pieces))), np.asarray(x, dtype=float)
+        )
 
     def e(self, x):
         """The coordinates (4.14) at state(s) ``x``."""

@@ -19,8 +19,7 @@ import numpy as np
 from .. import validation
 from .base import Controller, LawOutput
 
-__all__ = ["StateLaw", "LQR", "CollocatedPFL", "NonCollocatedPFL", "EnergySwingUp",
-           "wrap_angle"]
+__all__ = ["StateLaw", "LQR", "CollocatedPFL", "NonCollocatedPFL", "EnergySwingUp", "wrap_angle"]
 
 
 def wrap_angle(q):
@@ -63,8 +62,10 @@ class StateLaw(Controller):
         """Raise ValueError if the controller's model has another number of states."""
         n = len(normal_form.model.state_names)
         if n != self.n_states:
-            raise ValueError(f"{self.name} feeds back {self.n_states} states, but "
-                             f"{type(normal_form.model).__name__} has {n}")
+            raise ValueError(
+                f"{self.name} feeds back {self.n_states} states, but "
+                f"{type(normal_form.model).__name__} has {n}"
+            )
 
     def initial_state(self, t, form):
         return {}
@@ -78,16 +79,20 @@ class StateLaw(Controller):
             If the form carries no state (built by hand without ``x``).
         """
         if form.x is None:
-            raise TypeError(f"{self.name}: the canonical form carries no measured state "
-                            "(form.x is None); state feedback needs it")
+            raise TypeError(
+                f"{self.name}: the canonical form carries no measured state "
+                "(form.x is None); state feedback needs it"
+            )
         u = self.control(form.x)
         return LawOutput(u, np.zeros(np.shape(u)), {})
 
 
 def _mechanical(owner, model):
     if not callable(getattr(model, "mechanics", None)):
-        raise TypeError(f"{owner}: model = {type(model).__name__} must give the terms of "
-                        "(2.1) with a mechanics(x) method (as InertiaWheelPendulum does)")
+        raise TypeError(
+            f"{owner}: model = {type(model).__name__} must give the terms of "
+            "(2.1) with a mechanics(x) method (as InertiaWheelPendulum does)"
+        )
     return model
 
 
@@ -133,21 +138,30 @@ class LQR(StateLaw):
         super().__init__()
         n = len(model.state_names)
         self.n_states = n
-        self.x_eq = (np.zeros(n) if x_eq is None
-                     else validation.array(self.name, "x_eq", x_eq, length=n, rule="finite"))
-        self.states = (tuple(range(n)) if states is None
-                       else validation.indices(self.name, "states", states))
+        self.x_eq = (
+            np.zeros(n)
+            if x_eq is None
+            else validation.array(self.name, "x_eq", x_eq, length=n, rule="finite")
+        )
+        self.states = (
+            tuple(range(n)) if states is None else validation.indices(self.name, "states", states)
+        )
         self.angles = validation.indices(self.name, "angles", angles) if angles else ()
         for what, idx in (("states", self.states), ("angles", self.angles)):
             if any(i >= n for i in idx):
                 raise ValueError(f"{self.name}: {what} = {idx} must be indices below {n}")
         k = len(self.states)
         Q = np.asarray(Q, dtype=float)
-        Q = np.diag(validation.array(self.name, "Q", Q, length=k, rule="nonnegative")) \
-            if Q.ndim <= 1 else Q
+        Q = (
+            np.diag(validation.array(self.name, "Q", Q, length=k, rule="nonnegative"))
+            if Q.ndim <= 1
+            else Q
+        )
         if Q.shape != (k, k) or not np.allclose(Q, Q.T) or np.linalg.eigvalsh(Q).min() < 0:
-            raise ValueError(f"{self.name}: Q must be a symmetric positive semidefinite "
-                             f"{k} x {k} matrix (or {k} diagonal entries), got shape {Q.shape}")
+            raise ValueError(
+                f"{self.name}: Q must be a symmetric positive semidefinite "
+                f"{k} x {k} matrix (or {k} diagonal entries), got shape {Q.shape}"
+            )
         self.Q, self.R = Q, validation.scalar(self.name, "R", R)
         lin = control.linearize(model.to_nlsys(), self.x_eq, [0.0])
         idx = np.array(self.states)
@@ -284,8 +298,10 @@ class NonCollocatedPFL(_PFL):
         super().__init__(model, kp, kd)
         m12 = self.model.mechanics(np.zeros(4)).m12
         if not np.all(np.abs(m12) > 0):
-            raise ValueError(f"{self.name}: the inertial coupling m12 = {m12} vanishes; "
-                             "q1 cannot be linearised through the actuated coordinate")
+            raise ValueError(
+                f"{self.name}: the inertial coupling m12 = {m12} vanishes; "
+                "q1 cannot be linearised through the actuated coordinate"
+            )
 
     def torque(self, x, v, p=None, ns=np):
         m = self.model.mechanics(x, p, ns)
@@ -327,11 +343,14 @@ class EnergySwingUp(StateLaw):
     def __init__(self, model, k, tau_max, balancer, theta_switch):
         super().__init__()
         if not callable(getattr(model, "pendulum_energy", None)):
-            raise TypeError(f"{self.name}: model = {type(model).__name__} must give "
-                            "pendulum_energy(x)")
+            raise TypeError(
+                f"{self.name}: model = {type(model).__name__} must give pendulum_energy(x)"
+            )
         if not isinstance(balancer, StateLaw):
-            raise TypeError(f"{self.name}: balancer must be a state-feedback law (StateLaw), "
-                            f"got {type(balancer).__name__}")
+            raise TypeError(
+                f"{self.name}: balancer must be a state-feedback law (StateLaw), "
+                f"got {type(balancer).__name__}"
+            )
         self.model, self.balancer = model, balancer
         self.n_states = balancer.n_states
         self.k = validation.scalar(self.name, "k", k)
@@ -352,6 +371,5 @@ class EnergySwingUp(StateLaw):
         return np.abs(wrap_angle(x[0])) < self.theta_switch
 
     def control(self, x):
-        pump = np.clip(self.k * self.model.pendulum_energy(x) * x[1],
-                       -self.tau_max, self.tau_max)
+        pump = np.clip(self.k * self.model.pendulum_energy(x) * x[1], -self.tau_max, self.tau_max)
         return np.where(self.balancing(x), self.balancer.control(x), pump)

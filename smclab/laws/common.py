@@ -7,4 +7,4 @@ def surface(c, e):
     """``sigma0 = c_1 e_1 + ... + c_(n-1) e_(n-1) + e_n`` (5.6), and the known part
     of its derivative without the last error's rate, ``c_1 e_2 + ... + c_(n-1) e_n``."""
     m = c.size
-    return c @ e[:m] + e[m], c @ e[1:m + 1]
+    return c @ e[:m] + e[m], c @ e[1 : m + 1]

@@ -14,10 +14,10 @@ __all__ = ["FTSMC", "ftsmc_control"]
 def ftsmc_control(c, alpha, beta, p, q, K, s_floor, e, r_n, phi, gamma):
     """``(u, sigma)`` of :class:`FTSMC` for all runs (arrays) or one run (numbers)."""
     S = surface(c, e[:-1])[0]
-    S_dot, known = surface(c, e[1:])    # known = c_1 e_3 + ... + c_(n-2) e_n
+    S_dot, known = surface(c, e[1:])  # known = c_1 e_3 + ... + c_(n-2) e_n
     ratio = p / q
     mag = np.abs(S)
-    sigma = S_dot + alpha * S + beta * np.sign(S) * mag ** ratio
+    sigma = S_dot + alpha * S + beta * np.sign(S) * mag**ratio
     terminal = beta * ratio * np.maximum(mag, s_floor) ** (ratio - 1) * S_dot
     u = (-phi + r_n - known - alpha * S_dot - terminal - K * np.sign(sigma)) / gamma
     return u, sigma
@@ -74,10 +74,16 @@ class FTSMC(SurfaceLaw):
         self.s_floor = validation.scalar(self.name, "s_floor", s_floor)
 
     def gains(self):
-        return {"c": self.c, "alpha": self.alpha, "beta": self.beta, "p": self.p,
-                "q": self.q, "K": self.K}
+        return {
+            "c": self.c,
+            "alpha": self.alpha,
+            "beta": self.beta,
+            "p": self.p,
+            "q": self.q,
+            "K": self.K,
+        }
 
     def kernel(self):
-        return LawKernel(ftsmc_control, (self.c, self.alpha, self.beta, self.p, self.q, self.K,
-                                         self.s_floor))
-
+        return LawKernel(
+            ftsmc_control, (self.c, self.alpha, self.beta, self.p, self.q, self.K, self.s_floor)
+        )

@@ -53,18 +53,20 @@ def place_gains(poles, method="place"):
     if poles.ndim != 1 or poles.size == 0:
         raise ValueError(f"place_gains: poles = {poles!r} must be a non-empty 1-D sequence")
     if np.any(poles.real >= 0):
-        raise ValueError(f"place_gains: poles {poles.tolist()} must all have negative "
-                         "real part")
+        raise ValueError(f"place_gains: poles {poles.tolist()} must all have negative real part")
     if not np.allclose(np.sort_complex(poles), np.sort_complex(poles.conj())):
-        raise ValueError(f"place_gains: complex poles {poles.tolist()} must come in "
-                         "conjugate pairs")
+        raise ValueError(
+            f"place_gains: complex poles {poles.tolist()} must come in conjugate pairs"
+        )
     sys = chain_of_integrators(poles.size)
     if method == "place":
         _, counts = np.unique(np.round(poles, 12), return_counts=True)
         if np.any(counts > 1):
-            raise ValueError(f"place_gains: poles {poles.tolist()} repeat a pole; "
-                             "control.place allows each pole once for a single input, "
-                             "use method='acker'")
+            raise ValueError(
+                f"place_gains: poles {poles.tolist()} repeat a pole; "
+                "control.place allows each pole once for a single input, "
+                "use method='acker'"
+            )
         K = control.place(sys.A, sys.B, poles)
     else:
         K = control.acker(sys.A, sys.B, poles)

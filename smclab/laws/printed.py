@@ -48,8 +48,9 @@ class PrintedISMC(ISMCVariant):
     name = "ISMC (printed 4.51)"
 
     def _evaluate(self, e, r_n, state, form):
-        u, sigma, _ = ismc_control(self.c, self.k0, self.K, state["z"], e, r_n, form.phi,
-                                   form.gamma)
+        u, sigma, _ = ismc_control(
+            self.c, self.k0, self.K, state["z"], e, r_n, form.phi, form.gamma
+        )
         rho0 = -self.k0 @ e
         c1, c2, c3 = self.c
         z_rate = -c1 * e[1] + c2 * e[2] + c3 * e[3] - form.phi - form.gamma * rho0

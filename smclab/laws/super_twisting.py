@@ -8,8 +8,12 @@ from .. import validation
 from .base import LawKernel, LawOutput, SurfaceLaw
 from .common import surface
 
-__all__ = ["SuperTwisting", "SmoothSuperTwisting", "super_twisting_control",
-           "smooth_super_twisting_control"]
+__all__ = [
+    "SuperTwisting",
+    "SmoothSuperTwisting",
+    "super_twisting_control",
+    "smooth_super_twisting_control",
+]
 
 
 def _through_gamma(rho1, known, phi, r_n, gamma):
@@ -123,9 +127,11 @@ class SmoothSuperTwisting(SurfaceLaw):
         self.k = validation.array(self.name, "k", k, length=2)
         mu = validation.scalar(self.name, "mu", mu)
         if mu < 2:
-            raise ValueError(f"{self.name}: mu = {mu:g} must be >= 2 (mu = 2 is "
-                             "super-twisting; below it the integral term is unbounded at "
-                             "sigma = 0)")
+            raise ValueError(
+                f"{self.name}: mu = {mu:g} must be >= 2 (mu = 2 is "
+                "super-twisting; below it the integral term is unbounded at "
+                "sigma = 0)"
+            )
         self.mu = mu
         self.integrate_output = bool(integrate_output)
         self.state_names = ("z", "v") if integrate_output else ("z",)
@@ -142,7 +148,8 @@ class SmoothSuperTwisting(SurfaceLaw):
     def _evaluate(self, e, r_n, state, form):
         if not self.integrate_output:
             return super()._evaluate(e, r_n, state, form)
-        sigma, known, smooth, z_rate = _smooth_super_twisting_terms(self.c, self.k, self.mu,
-                                                                    state["z"], e)
+        sigma, known, smooth, z_rate = _smooth_super_twisting_terms(
+            self.c, self.k, self.mu, state["z"], e
+        )
         u = _through_gamma(state["v"], known, form.phi, r_n, form.gamma)
         return LawOutput(u, sigma, {"z": z_rate, "v": smooth})

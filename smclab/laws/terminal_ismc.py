@@ -28,7 +28,7 @@ def homogeneous_exponents(n, alpha):
     alpha = validation.scalar("homogeneous_exponents", "alpha", alpha)
     if not 0 < alpha < 1:
         raise ValueError(f"homogeneous_exponents: alpha = {alpha:g} must be in (0, 1)")
-    a = [1.0, alpha]                        # alpha_(n+1), alpha_n
+    a = [1.0, alpha]  # alpha_(n+1), alpha_n
     for _ in range(n - 1):
         a.append(a[-1] * a[-2] / (2 * a[-2] - a[-1]))
     return np.array(a[:0:-1])
@@ -69,6 +69,7 @@ class TerminalISMC(ISMCVariant):
     def _evaluate(self, e, r_n, state, form):
         a = self.exponents.reshape((-1,) + (1,) * (np.ndim(e) - 1))
         terminal = -self.k0 @ (np.abs(e) ** a * np.sign(e))
-        u, sigma, z_rate = ismc_with_nominal(self.c, self.K, state["z"], e, terminal, r_n,
-                                             form.phi, form.gamma)
+        u, sigma, z_rate = ismc_with_nominal(
+            self.c, self.K, state["z"], e, terminal, r_n, form.phi, form.gamma
+        )
         return LawOutput(u, sigma, {"z": z_rate})

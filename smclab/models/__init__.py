@@ -7,5 +7,13 @@ from .integrator import Integrator
 from .pendulum import Pendulum
 from .tora import Tora
 
-__all__ = ["Model", "Constraint", "SymbolicModel", "BallBeam", "Pendulum",
-           "InertiaWheelPendulum", "Integrator", "Tora"]
+__all__ = [
+    "Model",
+    "Constraint",
+    "SymbolicModel",
+    "BallBeam",
+    "Pendulum",
+    "InertiaWheelPendulum",
+    "Integrator",
+    "Tora",
+]

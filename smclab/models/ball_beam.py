@@ -60,8 +60,10 @@ class BallBeam(Model):
         elif friction is False:
             friction = None
         if friction is not None and not isinstance(friction, BallBeamFriction):
-            raise TypeError(f"BallBeam: friction must be None, True or a BallBeamFriction, "
-                            f"got {type(friction).__name__}")
+            raise TypeError(
+                f"BallBeam: friction must be None, True or a BallBeamFriction, "
+                f"got {type(friction).__name__}"
+            )
         self.friction = friction
 
     def vector_field(self, x, u, p, ns):
@@ -70,9 +72,12 @@ class BallBeam(Model):
         ball = -p.g * ns.sin(beta)
         if self.full:
             ball = ball + r * beta_dot * beta_dot
-        beam = (u - (2 * p.m * r * r_dot + p.T2) * beta_dot
-                - (p.m * p.g * r + p.L / 2 * p.M * p.g) * ns.cos(beta))
-        if self.friction is not None:   # without friction not even a + 0: (4.44) bit for bit
+        beam = (
+            u
+            - (2 * p.m * r * r_dot + p.T2) * beta_dot
+            - (p.m * p.g * r + p.L / 2 * p.M * p.g) * ns.cos(beta)
+        )
+        if self.friction is not None:  # without friction not even a + 0: (4.44) bit for bit
             joint, rolling = self.friction_forces(x, p, ns)
             beam = beam - joint
             ball = ball - rolling
@@ -117,12 +122,22 @@ class BallBeam(Model):
         L = self.params.L
         length = f" = {L:g} m" if np.ndim(L) == 0 else ""
         return (
-            Constraint("ball on the beam", f"0 <= r <= L{length}", "r", "m",
-                       quantity=lambda x: x[0],
-                       holds=lambda r: (r >= 0) & (r <= L)),
-            Constraint("beam angle", "|beta| < pi/2", "beta", "rad",
-                       quantity=lambda x: x[2],
-                       holds=lambda b: np.abs(b) < np.pi / 2),
+            Constraint(
+                "ball on the beam",
+                f"0 <= r <= L{length}",
+                "r",
+                "m",
+                quantity=lambda x: x[0],
+                holds=lambda r: (r >= 0) & (r <= L),
+            ),
+            Constraint(
+                "beam angle",
+                "|beta| < pi/2",
+                "beta",
+                "rad",
+                quantity=lambda x: x[2],
+                holds=lambda b: np.abs(b) < np.pi / 2,
+            ),
         )
 
     @cached_property

@@ -25,7 +25,7 @@ from ..normal_form import CanonicalModel
 
 __all__ = ["Model", "Constraint", "SymbolicModel"]
 
-_SYMBOLIC = {}   # Model.equations -> (f, g, h), shared by every model with those equations
+_SYMBOLIC = {}  # Model.equations -> (f, g, h), shared by every model with those equations
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,7 @@ class Constraint:
 
     def message(self, value) -> str:
         text = f"{float(value):.6g} {self.unit}"
-        if self.holds(float(text.split()[0])):   # the rounded value looks valid
+        if self.holds(float(text.split()[0])):  # the rounded value looks valid
             text += ", just past the limit"
         return f"{self.name} violated: {self.label} = {text} (needs {self.rule})"
 
@@ -113,8 +113,10 @@ class Model(CanonicalModel):
         if params is None:
             params = self.params_class.from_table()
         elif not isinstance(params, self.params_class):
-            raise TypeError(f"{type(self).__name__}: params must be a "
-                            f"{self.params_class.__name__}, got {type(params).__name__}")
+            raise TypeError(
+                f"{type(self).__name__}: params must be a "
+                f"{self.params_class.__name__}, got {type(params).__name__}"
+            )
         self._params = params
 
     @property
@@ -154,7 +156,8 @@ class Model(CanonicalModel):
             except (TypeError, ValueError):
                 cond = None
             symbolic = isinstance(cond, sp.logic.boolalg.Boolean) and not (
-                cond.free_symbols - set(x))
+                cond.free_symbols - set(x)
+            )
             out.append(cond if symbolic else None)
         return tuple(out)
 
@@ -218,9 +221,10 @@ class Model(CanonicalModel):
             return self
         new = copy.copy(self)
         new._params = self.params.take(index)
-        for name in list(new.__dict__):   # cached values computed from the parameters
-            if name not in ("equations", "symbolic") and \
-                    isinstance(getattr(type(new), name, None), cached_property):
+        for name in list(new.__dict__):  # cached values computed from the parameters
+            if name not in ("equations", "symbolic") and isinstance(
+                getattr(type(new), name, None), cached_property
+            ):
                 del new.__dict__[name]
         return new
 
@@ -250,8 +254,7 @@ class Model(CanonicalModel):
         f, g, h = _SYMBOLIC[key]
         x, u = key[0], key[1]
         p_sym = self.params_class.symbols()
-        params = {getattr(p_sym, k): v for k, v in self.params.as_dict().items()
-                  if np.ndim(v) == 0}
+        params = {getattr(p_sym, k): v for k, v in self.params.as_dict().items() if np.ndim(v) == 0}
         return SymbolicModel(x=x, u=u, f=f, g=g, h=h, params=params)
 
     def _affine_form(self):
@@ -267,6 +270,7 @@ class Model(CanonicalModel):
     def normal_form(self):
         """Input-output canonical form of this model for its output (cached)."""
         from ..normal_form import NormalForm
+
         return NormalForm(self)
 
     # -- python-control ----------------------------------------------------------
@@ -283,9 +287,15 @@ class Model(CanonicalModel):
         def outfcn(t, x, u, params):
             return np.atleast_1d(self.output(np.asarray(x, dtype=float), self.params))
 
-        return control.nlsys(updfcn, outfcn, states=list(self.state_names),
-                             inputs=[self.input_name], outputs=[self.output_name],
-                             name=name or type(self).__name__, **kwargs)
+        return control.nlsys(
+            updfcn,
+            outfcn,
+            states=list(self.state_names),
+            inputs=[self.input_name],
+            outputs=[self.output_name],
+            name=name or type(self).__name__,
+            **kwargs,
+        )
 
     def __repr__(self):
         return f"{type(self).__name__}(params={self.params!r})"

@@ -69,8 +69,9 @@ class InertiaWheelPendulum(Model):
     def __init__(self, params=None, full_circle=False):
         super().__init__(params)
         if not isinstance(full_circle, bool):
-            raise TypeError(f"InertiaWheelPendulum: full_circle = {full_circle!r} must be "
-                            "True or False")
+            raise TypeError(
+                f"InertiaWheelPendulum: full_circle = {full_circle!r} must be True or False"
+            )
         self.full_circle = full_circle
 
     def mechanics(self, x, p=None, ns=np):
@@ -118,6 +119,13 @@ class InertiaWheelPendulum(Model):
     def constraints(self):
         if self.full_circle:
             return ()
-        return (Constraint("pendulum above the horizontal", "|q1| < pi/2", "q1", "rad",
-                           quantity=lambda x: x[0],
-                           holds=lambda q: np.abs(q) < np.pi / 2),)
+        return (
+            Constraint(
+                "pendulum above the horizontal",
+                "|q1| < pi/2",
+                "q1",
+                "rad",
+                quantity=lambda x: x[0],
+                holds=lambda q: np.abs(q) < np.pi / 2,
+            ),
+        )

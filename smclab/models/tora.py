@@ -45,7 +45,7 @@ class Tora(Model):
         pos, vel, theta, omega = x
         me_cos = p.m * p.e * ns.cos(theta)
         det = (p.M + p.m) * (p.I_p + p.m * p.e * p.e) - me_cos * me_cos
-        cart = p.m * p.e * omega * omega * ns.sin(theta) - p.k * pos    # force on the cart
+        cart = p.m * p.e * omega * omega * ns.sin(theta) - p.k * pos  # force on the cart
         x_ddot = ((p.I_p + p.m * p.e * p.e) * cart - me_cos * u) / det
         theta_ddot = ((p.M + p.m) * u - me_cos * cart) / det
         return (vel, x_ddot, omega, theta_ddot)
@@ -56,6 +56,13 @@ class Tora(Model):
 
     @cached_property
     def constraints(self):
-        return (Constraint("proof mass on the cart's near side", "|theta| < pi/2", "theta", "rad",
-                           quantity=lambda x: x[2],
-                           holds=lambda th: np.abs(th) < np.pi / 2),)
+        return (
+            Constraint(
+                "proof mass on the cart's near side",
+                "|theta| < pi/2",
+                "theta",
+                "rad",
+                quantity=lambda x: x[2],
+                holds=lambda th: np.abs(th) < np.pi / 2,
+            ),
+        )

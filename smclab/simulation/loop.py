@@ -82,7 +82,7 @@ class _Runs:
         form = self._measure(t) if form is None else form
         u, sigma, rates = plan.law.evaluate(t, self.law_state, form)
         runs = getattr(form.gamma, "shape", ())
-        if getattr(u, "shape", ()) != runs:      # a law whose input is the same for all runs
+        if getattr(u, "shape", ()) != runs:  # a law whose input is the same for all runs
             u = u + np.zeros(runs)
         singular = self._singular(u, form.gamma)
         if plan.u_max is not None:
@@ -93,11 +93,13 @@ class _Runs:
             values = {"x": self.x, "xi": form.xi, "u": u, "sigma": sigma}
             if self.disturbance is not None:
                 values["d"] = self.disturbance(t) + np.zeros(np.shape(u))
-            recorder.record(k, None if tracker.all_active else tracker.index, values,
-                            self.law_state)
+            recorder.record(
+                k, None if tracker.all_active else tracker.index, values, self.law_state
+            )
         if singular is not None:
-            stopped = tracker.stop(singular, t, "singular", lambda i: singular_reason(
-                _at(form.gamma, i), _at(u, i)))
+            stopped = tracker.stop(
+                singular, t, "singular", lambda i: singular_reason(_at(form.gamma, i), _at(u, i))
+            )
             keep = self._drop(stopped, k, law_from=k + 1)
             u = u[keep] if keep is not None else u
             rates = {name: r[keep] for name, r in rates.items()} if keep is not None else rates
@@ -112,7 +114,7 @@ class _Runs:
 
     def _singular(self, u, gamma):
         """Where the law cannot act (non-finite input, ``|gamma| < gamma_min``), or None."""
-        gamma_ok = np.abs(gamma) >= self.gamma_min                  # False for NaN
+        gamma_ok = np.abs(gamma) >= self.gamma_min  # False for NaN
         if np.isfinite(np.add.reduce(u, None)) and np.count_nonzero(gamma_ok) == gamma_ok.size:
             return None
         return ~(np.isfinite(u) & gamma_ok)
@@ -133,8 +135,9 @@ class _Runs:
         self.x = x
         # count_nonzero: the cheapest whole-batch test (max/min reductions and BLAS cost more)
         inside = self.plant.in_domain(x)
-        if np.count_nonzero(np.abs(x) < plan.divergence_bound) != x.size or \
-                np.count_nonzero(inside) != np.size(inside):
+        if np.count_nonzero(np.abs(x) < plan.divergence_bound) != x.size or np.count_nonzero(
+            inside
+        ) != np.size(inside):
             self._stop_failed(x_old, t + Ts, k + 1)
         return self.tracker.index.size > 0
 
@@ -145,11 +148,15 @@ class _Runs:
 
         def diverged(i):
             return diverged_reason(plant, x if x.ndim == 1 else x[:, i], bound)
+
         stopped = [self.tracker.stop(~finite, t, "diverged", diverged)]
         failed = ~finite
         for c, bad, value in plant.domain_violations(np.where(finite, x, x_old)):
-            stopped.append(self.tracker.stop(bad & ~failed, t, "left domain",
-                                             lambda i, c=c, v=value: c.message(_at(v, i))))
+            stopped.append(
+                self.tracker.stop(
+                    bad & ~failed, t, "left domain", lambda i, c=c, v=value: c.message(_at(v, i))
+                )
+            )
             failed = failed | bad
         self._drop(np.concatenate(stopped), k)
 
@@ -187,9 +194,18 @@ class _Runs:
         """The :class:`~smclab.simulation.result.SimulationResult` of the runs."""
         a = self.recorder.arrays()
         return make_result(
-            self.plan, self.recorder.t, a["x"], a["u"], a["sigma"], a["law_states"],
-            self.tracker.status, measured_xi=a.get("xi"), disturbance=a.get("d"),
-            u_energy=a.get("u_energy"), u_variation=a.get("u_variation"))
+            self.plan,
+            self.recorder.t,
+            a["x"],
+            a["u"],
+            a["sigma"],
+            a["law_states"],
+            self.tracker.status,
+            measured_xi=a.get("xi"),
+            disturbance=a.get("d"),
+            u_energy=a.get("u_energy"),
+            u_variation=a.get("u_variation"),
+        )
 
 
 class _RK4:
@@ -244,9 +260,11 @@ def _per_run(disturbance, index, per_run_ndim=1):
     last axis (``(N,)`` for ``delta``, ``(n, N)`` for ``w``); any other is the
     same for every run.
     """
+
     def d(t):
         value = disturbance(t)
         return value[..., index] if np.ndim(value) == per_run_ndim else value
+
     return d
 
 
@@ -260,6 +278,7 @@ def _plus(rhs, w):
         value = np.asarray(w(t), dtype=float)
         dx += value if value.ndim == dx.ndim else value.reshape(value.shape + (1,) * (dx.ndim - 1))
         return dx
+
     return disturbed
 
 
@@ -271,4 +290,5 @@ def _progress_bar(plan, desc):
     if not plan.progress:
         return None
     from tqdm.auto import tqdm
+
     return tqdm(total=plan.n_steps, desc=desc, unit="sample", leave=False)

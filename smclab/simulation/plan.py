@@ -80,10 +80,38 @@ class Plan:
         return 1 if self.single else self.x0.shape[1]
 
 
-def make_plan(plant, law, x0, t_final, Ts, *, substeps, disturbance, controller_model, sensor,
-              u_max, record_every, t0, divergence_bound, gamma_min, progress,
-              raise_on_failure, state_disturbance=None) -> Plan:
-    """Check the arguments of :func:`smclab.simulate` (see there) and return the :class:`Plan`.
+def make_plan(
+    plant,
+    law,
+    x0,
+    t_final,
+    Ts,
+    *,
+    substeps,
+    disturbance,
+    controller_model,
+    sensor,
+    u_max,
+    record_every,
+    t0,
+    divergence_bound,
+    gamma_min,
+    progress,
+    raise_on_failure,
+    state_disturbance=None,
+) -> Plan:
+    """Check the arguments of :func:`smclab.simulate` and return the :class:`Plan`.
+
+    Parameters
+    ----------
+    plant, law, x0, t_final, Ts, substeps, disturbance, controller_model, sensor, u_max,
+    record_every, t0, divergence_bound, gamma_min, progress, raise_on_failure,
+    state_disturbance
+        As for :func:`smclab.simulate`.
+
+    Returns
+    -------
+    Plan
 
     Raises
     ------
@@ -95,33 +123,47 @@ def make_plan(plant, law, x0, t_final, Ts, *, substeps, disturbance, controller_
     n_steps = _samples(validation.scalar(_OWNER, "t_final", t_final), Ts)
     record_every = validation.count(_OWNER, "record_every", record_every)
     if n_steps % record_every:
-        raise ValueError(f"simulate: record_every = {record_every} must divide the number "
-                         f"of samples t_final/Ts = {n_steps}")
+        raise ValueError(
+            f"simulate: record_every = {record_every} must divide the number "
+            f"of samples t_final/Ts = {n_steps}"
+        )
     x = _initial_state(plant, x0)
     return Plan(
-        plant=plant, law=law, model=model, x0=x, Ts=Ts,
-        t0=validation.scalar(_OWNER, "t0", t0, rule="finite"), n_steps=n_steps,
-        substeps=validation.count(_OWNER, "substeps", substeps), record_every=record_every,
+        plant=plant,
+        law=law,
+        model=model,
+        x0=x,
+        Ts=Ts,
+        t0=validation.scalar(_OWNER, "t0", t0, rule="finite"),
+        n_steps=n_steps,
+        substeps=validation.count(_OWNER, "substeps", substeps),
+        record_every=record_every,
         u_max=None if u_max is None else validation.scalar(_OWNER, "u_max", u_max),
         divergence_bound=validation.scalar(_OWNER, "divergence_bound", divergence_bound),
-        gamma_min=None if gamma_min is None else validation.scalar(
-            _OWNER, "gamma_min", gamma_min, rule="nonnegative"),
+        gamma_min=None
+        if gamma_min is None
+        else validation.scalar(_OWNER, "gamma_min", gamma_min, rule="nonnegative"),
         disturbance=_disturbance(disturbance, x.shape[1:]),
         state_disturbance=_state_disturbance(state_disturbance, x.shape),
         sensor=_sensor(sensor, Ts),
-        progress=bool(progress), raise_on_failure=bool(raise_on_failure))
+        progress=bool(progress),
+        raise_on_failure=bool(raise_on_failure),
+    )
 
 
 def _models(plant, law, controller_model):
     if not isinstance(plant, Model):
         raise TypeError(f"simulate: plant must be an smclab Model, got {type(plant).__name__}")
     if not isinstance(law, Controller):
-        raise TypeError(f"simulate: law must be an smclab Law or StateLaw, got "
-                        f"{type(law).__name__}")
+        raise TypeError(
+            f"simulate: law must be an smclab Law or StateLaw, got {type(law).__name__}"
+        )
     model = plant if controller_model is None else controller_model
     if not isinstance(model, CanonicalModel):
-        raise TypeError(f"simulate: controller_model must be an smclab Model or CascadeModel, "
-                        f"got {type(model).__name__}")
+        raise TypeError(
+            f"simulate: controller_model must be an smclab Model or CascadeModel, "
+            f"got {type(model).__name__}"
+        )
     law.check_model(model.normal_form)
     return model
 
@@ -129,8 +171,10 @@ def _models(plant, law, controller_model):
 def _samples(t_final, Ts):
     n_steps = int(round(t_final / Ts))
     if abs(n_steps * Ts - t_final) > 1e-9 * max(1.0, t_final):
-        raise ValueError(f"simulate: t_final = {t_final:g} s must be a whole number of "
-                         f"sample periods Ts = {Ts:g} s")
+        raise ValueError(
+            f"simulate: t_final = {t_final:g} s must be a whole number of "
+            f"sample periods Ts = {Ts:g} s"
+        )
     return n_steps
 
 
@@ -138,9 +182,11 @@ def _initial_state(plant, x0):
     x = np.array(x0, dtype=float)
     n = plant.n_states
     if x.ndim not in (1, 2) or x.shape[0] != n:
-        raise ValueError(f"simulate: x0 must have shape ({n},) or ({n}, N) for "
-                         f"{type(plant).__name__} with states {plant.state_names}, "
-                         f"got shape {x.shape}")
+        raise ValueError(
+            f"simulate: x0 must have shape ({n},) or ({n}, N) for "
+            f"{type(plant).__name__} with states {plant.state_names}, "
+            f"got shape {x.shape}"
+        )
     if not np.all(np.isfinite(x)):
         raise ValueError(f"simulate: x0 = {x0!r} must be finite")
     batch = plant.params.batch_size
@@ -148,24 +194,37 @@ def _initial_state(plant, x0):
         if x.ndim == 1:
             x = np.repeat(x[:, None], batch, axis=1)
         elif x.shape[1] != batch:
-            raise ValueError(f"simulate: the plant's parameters are batched over {batch} "
-                             f"runs but x0 has {x.shape[1]}")
+            raise ValueError(
+                f"simulate: the plant's parameters are batched over {batch} "
+                f"runs but x0 has {x.shape[1]}"
+            )
     for c, bad, value in plant.domain_violations(x):
         i = int(np.argmax(np.atleast_1d(bad)))
-        raise ValueError(f"simulate: x0 is outside the model's domain: "
-                         f"{c.message(np.asarray(value).reshape(-1)[i])}")
+        raise ValueError(
+            f"simulate: x0 is outside the model's domain: "
+            f"{c.message(np.asarray(value).reshape(-1)[i])}"
+        )
     return x
 
 
 def _disturbance(d, runs_shape):
-    return _time_function(d, "the disturbance", ((), runs_shape),
-                          f"a number or have shape {runs_shape} (one value per run)")
+    return _time_function(
+        d,
+        "the disturbance",
+        ((), runs_shape),
+        f"a number or have shape {runs_shape} (one value per run)",
+    )
 
 
 def _state_disturbance(w, x_shape):
-    return _time_function(w, "state_disturbance", ((x_shape[0],), x_shape),
-                          f"finite, of shape ({x_shape[0]},) (the same for every run) or "
-                          f"{x_shape} (one column per run)", finite=True)
+    return _time_function(
+        w,
+        "state_disturbance",
+        ((x_shape[0],), x_shape),
+        f"finite, of shape ({x_shape[0]},) (the same for every run) or "
+        f"{x_shape} (one column per run)",
+        finite=True,
+    )
 
 
 def _time_function(value, name, shapes, rule, finite=False):
@@ -183,10 +242,14 @@ def _time_function(value, name, shapes, rule, finite=False):
 def _sensor(sensor, Ts):
     if sensor is None:
         return None
-    if not (callable(getattr(sensor, "initial_state", None))
-            and callable(getattr(sensor, "measure", None))):
-        raise TypeError(f"simulate: sensor must have initial_state(t, x) and "
-                        f"measure(t, state, x) (see smclab.sensors), got {type(sensor).__name__}")
+    if not (
+        callable(getattr(sensor, "initial_state", None))
+        and callable(getattr(sensor, "measure", None))
+    ):
+        raise TypeError(
+            f"simulate: sensor must have initial_state(t, x) and "
+            f"measure(t, state, x) (see smclab.sensors), got {type(sensor).__name__}"
+        )
     check = getattr(sensor, "check_period", None)
     if callable(check):
         try:

@@ -43,20 +43,26 @@ class Recorder:
         n_rec = plan.n_steps // self.every + 1
         shape = plan.runs_shape
         self.t = plan.t0 + plan.Ts * self.every * np.arange(n_rec)
-        self.signals = {"x": _unrecorded((n_rec, plan.plant.n_states) + shape),
-                        "u": _unrecorded((n_rec,) + shape), "sigma": _unrecorded((n_rec,) + shape)}
+        self.signals = {
+            "x": _unrecorded((n_rec, plan.plant.n_states) + shape),
+            "u": _unrecorded((n_rec,) + shape),
+            "sigma": _unrecorded((n_rec,) + shape),
+        }
         if n_xi is not None:
             self.signals["xi"] = _unrecorded((n_rec, n_xi) + shape)
         if disturbance:
             self.signals["d"] = _unrecorded((n_rec,) + shape)
         self.law = {name: _unrecorded((n_rec,) + shape) for name in law_state}
-        self.written = -1          # the last recorded sample
+        self.written = -1  # the last recorded sample
         self._sums = None
         if self.every > 1:
             for name in ("u_energy", "u_variation"):
                 self.signals[name] = _unrecorded((n_rec,) + shape)
-            self._sums = {"u_energy": np.zeros(shape), "u_variation": np.zeros(shape),
-                          "inputs": np.empty((self.every,) + shape)}
+            self._sums = {
+                "u_energy": np.zeros(shape),
+                "u_variation": np.zeros(shape),
+                "inputs": np.empty((self.every,) + shape),
+            }
             # t_(k+1) - t_k, computed as the sample times are (t0 + k Ts): what the
             # full-rate energy's np.diff(t) gives
             k = np.arange(plan.n_steps + 1)
@@ -79,7 +85,7 @@ class Recorder:
         if i == 0 and k > 0:
             steps = np.abs(np.diff(inputs, axis=0)).sum(0) + np.abs(u - inputs[-1])
             sums["u_variation"] = sums["u_variation"] + steps
-            sums["u_energy"] = sums["u_energy"] + (inputs ** 2 * self._dt[k - self.every:k]).sum(0)
+            sums["u_energy"] = sums["u_energy"] + (inputs**2 * self._dt[k - self.every : k]).sum(0)
         inputs[i] = u
 
     def record(self, k, slots, values, law_state):
@@ -98,8 +104,11 @@ class Recorder:
             The law's internal states of the active runs.
         """
         if self._sums is not None:
-            values = {**values, "u_energy": self._sums["u_energy"],
-                      "u_variation": self._sums["u_variation"]}
+            values = {
+                **values,
+                "u_energy": self._sums["u_energy"],
+                "u_variation": self._sums["u_variation"],
+            }
         j = self.written = k // self.every
         for buffers, source in ((self.signals, values), (self.law, law_state)):
             if slots is None:
@@ -120,7 +129,7 @@ class Recorder:
         law_from = k_first if law_from is None else law_from
         end = self.written + 1
         for buffers, k in ((self.signals, k_first), (self.law, law_from)):
-            j = -(-k // self.every)                     # first recorded sample >= k
+            j = -(-k // self.every)  # first recorded sample >= k
             if j >= end:
                 continue
             for buffer in buffers.values():
@@ -136,8 +145,10 @@ class Recorder:
 
     def arrays(self):
         """The recorded signals with time as the last axis (views of the buffers)."""
+
         def last(buffer):
             return np.moveaxis(buffer, 0, -1)
+
         out = {name: last(b) for name, b in self.signals.items()}
         out["law_states"] = {name: last(b) for name, b in self.law.items()}
         return out
@@ -151,9 +162,8 @@ def _unrecorded(shape):
     previous simulation freed is still there to reuse. On a virtual machine
     that hands free memory back to its host (free page reporting, as on the CI
     machine), buffers touched a sample at a time through a run of several
-    seconds find that memory gone and fault every page back in from the host:
-    in the benchmark's batch of 1000 with every sample kept, 136-152 MiB were
-    handed back during each run and recording took 0.95 s (cProfile), against
-    10-26 MiB and 0.18 s to fill plus 0.16 s to record.
+    seconds find that memory gone and fault every page back in from the host,
+    which costs more than filling the buffer once (see the benchmark's
+    recording rows, with and without huge pages).
     """
     return np.full(shape, np.nan)

@@ -6,9 +6,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["RunStatus", "SimulationError", "SimulationResult", "DecimatedSignal",
-           "record_every_of", "STOP_CODES",
-           "singular_reason", "diverged_reason", "make_result"]
+__all__ = [
+    "RunStatus",
+    "SimulationError",
+    "SimulationResult",
+    "DecimatedSignal",
+    "record_every_of",
+    "STOP_CODES",
+    "singular_reason",
+    "diverged_reason",
+    "make_result",
+]
 
 #: The :attr:`RunStatus.code` of each way a run can end; both backends number them so.
 STOP_CODES = ("ok", "diverged", "left domain", "singular")
@@ -233,24 +241,39 @@ class SimulationResult:
         """
         if self.n_runs is not None:
             what = "the result" if label is None else repr(label)
-            raise ValueError(f"{owner}: {what} is a batch of {self.n_runs} runs; pass one "
-                             "run, res.run(i)")
+            raise ValueError(
+                f"{owner}: {what} is a batch of {self.n_runs} runs; pass one run, res.run(i)"
+            )
         return self
 
     def run(self, i):
         """Run ``i`` of a batch as a single-run result."""
         if self.n_runs is None:
             raise IndexError("run(i) needs a batch result; this is a single run")
+
         def pick(a):
             return None if a is None else a[i]
+
         return SimulationResult(
-            t=self.t, x=self.x[:, i], u=self.u[i], sigma=self.sigma[i],
+            t=self.t,
+            x=self.x[:, i],
+            u=self.u[i],
+            sigma=self.sigma[i],
             measured_xi=None if self.measured_xi is None else self.measured_xi[:, i],
-            controller_model=None if self.controller_model is None else self.controller_model.take([i]),
-            reference=self.reference, disturbance=pick(self.disturbance),
-            law_states={k: v[i] for k, v in self.law_states.items()}, status=self.status[i],
-            plant=self.plant, law=self.law, Ts=self.Ts, record_every=self.record_every,
-            u_energy=pick(self.u_energy), u_variation=pick(self.u_variation))
+            controller_model=None
+            if self.controller_model is None
+            else self.controller_model.take([i]),
+            reference=self.reference,
+            disturbance=pick(self.disturbance),
+            law_states={k: v[i] for k, v in self.law_states.items()},
+            status=self.status[i],
+            plant=self.plant,
+            law=self.law,
+            Ts=self.Ts,
+            record_every=self.record_every,
+            u_energy=pick(self.u_energy),
+            u_variation=pick(self.u_variation),
+        )
 
     def summary(self) -> str:
         """One line per run that did not finish, or 'all N runs finished'."""
@@ -282,18 +305,26 @@ class SimulationResult:
         inputs = self.u[None]
         multi = self.n_runs is not None
         return control.TimeResponseData(
-            self.t, outputs, states=self.x, inputs=inputs,
+            self.t,
+            outputs,
+            states=self.x,
+            inputs=inputs,
             output_labels=[self.plant.output_name, "sigma"],
             state_labels=list(self.plant.state_names),
-            input_labels=[self.plant.input_name], multi_trace=multi,
+            input_labels=[self.plant.input_name],
+            multi_trace=multi,
             sysname=f"{type(self.plant).__name__} + {self.law.name}",
-            success=bool(np.all(self.ok)), message=self.summary())
+            success=bool(np.all(self.ok)),
+            message=self.summary(),
+        )
 
     def __repr__(self):
         runs = "1 run" if self.n_runs is None else f"{self.n_runs} runs"
-        return (f"<SimulationResult {type(self.plant).__name__} + {self.law.name}, {runs}, "
-                f"t = {self.t[0]:g}..{self.t[-1]:g} s, Ts = {self.Ts:g} s: "
-                f"{self.summary()}>")
+        return (
+            f"<SimulationResult {type(self.plant).__name__} + {self.law.name}, {runs}, "
+            f"t = {self.t[0]:g}..{self.t[-1]:g} s, Ts = {self.Ts:g} s: "
+            f"{self.summary()}>"
+        )
 
 
 def singular_reason(gamma, u):
@@ -331,8 +362,20 @@ def diverged_reason(plant, x, bound):
     return f"state {plant.state_names[j]} = {x[j]:.4g} (|x| must stay below {bound:g})"
 
 
-def make_result(plan, t, x, u, sigma, law_states, status, *, measured_xi=None,
-                disturbance=None, u_energy=None, u_variation=None):
+def make_result(
+    plan,
+    t,
+    x,
+    u,
+    sigma,
+    law_states,
+    status,
+    *,
+    measured_xi=None,
+    disturbance=None,
+    u_energy=None,
+    u_variation=None,
+):
     """The :class:`SimulationResult` of `plan` from the recorded arrays (either backend's).
 
     Parameters
@@ -358,10 +401,23 @@ def make_result(plan, t, x, u, sigma, law_states, status, *, measured_xi=None,
     ref = getattr(plan.law, "reference", None)
     reference = np.zeros(t.size) + (0.0 if ref is None else np.asarray(ref(t), dtype=float))
     return SimulationResult(
-        t=t, x=x, u=u, sigma=sigma, measured_xi=measured_xi, controller_model=plan.model,
-        reference=reference, disturbance=disturbance, law_states=law_states, status=status,
-        plant=plan.plant, law=plan.law, Ts=plan.Ts, record_every=plan.record_every,
-        u_energy=u_energy, u_variation=u_variation)
+        t=t,
+        x=x,
+        u=u,
+        sigma=sigma,
+        measured_xi=measured_xi,
+        controller_model=plan.model,
+        reference=reference,
+        disturbance=disturbance,
+        law_states=law_states,
+        status=status,
+        plant=plan.plant,
+        law=plan.law,
+        Ts=plan.Ts,
+        record_every=plan.record_every,
+        u_energy=u_energy,
+        u_variation=u_variation,
+    )
 
 
 def _xi_of(model, x):
