@@ -437,7 +437,8 @@ def _print_import_times(repeat=5):
     print(f"import smclab takes {lazy / eager:.1%} of the eager import")
 
 
-def main(argv=None):
+def _arguments(argv):
+    """The command line's options."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--runs", type=int, default=1000, help="batch size (default 1000)")
     parser.add_argument(
@@ -451,7 +452,33 @@ def main(argv=None):
         help="skip the compiled backend and the hand-written numba loop",
     )
     parser.add_argument("--import-only", action="store_true", help="time the imports only")
-    args = parser.parse_args(argv)
+    return parser.parse_args(argv)
+
+
+def _print_header(t_final, Ts):
+    """What was measured and on what machine."""
+    print(
+        f"smclab benchmark: ball and beam, FOSMC (Table 5.1 simulation), "
+        f"{t_final:g} s at Ts = {Ts * 1e3:g} ms ({int(t_final / Ts)} samples)"
+    )
+    print(
+        f"machine: {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"numpy {np.__version__}, control {control.__version__}"
+    )
+    print(f"memory: {_memory_settings()}")
+    print()
+
+
+def main(argv=None):
+    """``python -m smclab.benchmark``: measure and print (see the module's docstring).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default ``sys.argv[1:]``).
+    """
+    args = _arguments(argv)
     if args.import_only:
         _print_import_times()
         return
@@ -477,17 +504,7 @@ def main(argv=None):
         lambda: smclab.simulate(plant, law, X0_off, t_final, Ts=Ts, record_every=10), 3
     )
 
-    print(
-        f"smclab benchmark: ball and beam, FOSMC (Table 5.1 simulation), "
-        f"{t_final:g} s at Ts = {Ts * 1e3:g} ms ({int(t_final / Ts)} samples)"
-    )
-    print(
-        f"machine: {platform.processor() or platform.machine()}, "
-        f"{os.cpu_count()} cores, Python {platform.python_version()}, "
-        f"numpy {np.__version__}, control {control.__version__}"
-    )
-    print(f"memory: {_memory_settings()}")
-    print()
+    _print_header(t_final, Ts)
     n = args.runs
     rows = [
         ("smclab.simulate, 1 run", single, 1),

@@ -10,6 +10,7 @@ from ..reference import Sinusoid
 from ..simulation.result import STOP_CODES, RunStatus, diverged_reason, make_result, singular_reason
 from . import codegen
 from .cache import load_module
+from .sensors import sensor_arguments, sensor_stages
 
 __all__ = ["run_compiled", "SUPPORTED"]
 
@@ -59,8 +60,6 @@ def run_compiled(plan):
     R = _reference_table(law.reference, t, r)
     d_kind, D = _disturbance(disturbance, N)
     W = _state_disturbance(state_disturbance, n, N)
-    from .sensors import sensor_arguments, sensor_stages
-
     stages = sensor_stages(sensor)
     sensor_args, noise = sensor_arguments(sensor, stages, plan.n_steps, plan.runs_shape, N)
 
@@ -85,24 +84,9 @@ def run_compiled(plan):
     X0 = np.ascontiguousarray((plan.x0 if not plan.single else plan.x0[:, None]).T)
     P = _parameters(plant.params, codegen.plant_parameters(plant.equations), N)
     PC = _parameters(nf.model.params, nf.param_symbols, N)
-    INIT = np.zeros((N, ns))
-    INIT_SET = np.zeros(ns, dtype=np.bool_)
-    for j, name in enumerate(law.state_names):
-        if name in law.initial:
-            INIT[:, j] = np.broadcast_to(np.asarray(law.initial[name], dtype=float), (N,))
-            INIT_SET[j] = True
+    INIT, INIT_SET = _initial_states(law, N)
     every = plan.record_every
-    n_rec = plan.n_steps // every + 1
-    out = dict(
-        out_x=np.empty((N, n_rec, n)),
-        out_xi=np.empty((N, n_rec, r if stages else 0)),
-        out_u=np.empty((N, n_rec)),
-        out_sigma=np.empty((N, n_rec)),
-        out_d=np.empty((N, n_rec if disturbance is not None else 0)),
-        out_law=np.empty((ns, N, n_rec)),
-        out_energy=np.empty((N, n_rec if every > 1 else 0)),
-        out_var=np.empty((N, n_rec if every > 1 else 0)),
-    )
+    out = _outputs(plan, n, r if stages else 0, ns)
     code, k_stop = np.zeros(N, dtype=np.int64), np.zeros(N, dtype=np.int64)
     x_stop, v_stop = np.zeros((N, n)), np.zeros((N, 2))
     DT = np.diff(t) if every > 1 else np.zeros(1)
@@ -135,6 +119,35 @@ def run_compiled(plan):
         v_stop,
     )
     return _result(plan, out, code, k_stop, x_stop, v_stop, disturbance is not None, stages)
+
+
+def _initial_states(law, N):
+    """``(INIT, INIT_SET)``: the internal states' starting values the user set, per run."""
+    ns = len(law.state_names)
+    INIT = np.zeros((N, ns))
+    INIT_SET = np.zeros(ns, dtype=np.bool_)
+    for j, name in enumerate(law.state_names):
+        if name in law.initial:
+            INIT[:, j] = np.broadcast_to(np.asarray(law.initial[name], dtype=float), (N,))
+            INIT_SET[j] = True
+    return INIT, INIT_SET
+
+
+def _outputs(plan, n, n_xi, ns):
+    """The compiled loop's output buffers, by argument name (empty where nothing is kept)."""
+    N, every = plan.n_runs, plan.record_every
+    n_rec = plan.n_steps // every + 1
+    summed = n_rec if every > 1 else 0
+    return dict(
+        out_x=np.empty((N, n_rec, n)),
+        out_xi=np.empty((N, n_rec, n_xi)),
+        out_u=np.empty((N, n_rec)),
+        out_sigma=np.empty((N, n_rec)),
+        out_d=np.empty((N, n_rec if plan.disturbance is not None else 0)),
+        out_law=np.empty((ns, N, n_rec)),
+        out_energy=np.empty((N, summed)),
+        out_var=np.empty((N, summed)),
+    )
 
 
 def _kernel(law):
