@@ -25,14 +25,22 @@ import numpy as np
 __all__ = ["beam_geometry", "ball_beam_frames", "animate_ball_beam", "pendulum_frames"]
 
 
-def _run(result):
-    result.single("animation")
+def _run(result, owner="animation", states=("r", "r_dot", "beta"), what="a ball-and-beam"):
+    """``(t, x0, x2, last)`` of one run up to its last finite sample: the two positions drawn.
+
+    Raises
+    ------
+    ValueError
+        For a batch, a plant whose first states are not `states`, or a run
+        without a finite sample, naming `owner`.
+    """
+    result.single(owner)
     names = result.plant.state_names
-    if names[:3] != ("r", "r_dot", "beta"):
-        raise ValueError(f"animation: needs a ball-and-beam result, got states {names}")
+    if names[:3] != states:
+        raise ValueError(f"{owner}: needs {what} result, got states {names}")
     finite = np.isfinite(result.x[0]) & np.isfinite(result.x[2])
     if not finite.any():
-        raise ValueError("animation: the run has no finite samples")
+        raise ValueError(f"{owner}: the run has no finite samples")
     last = int(np.flatnonzero(finite)[-1])
     return result.t[: last + 1], result.x[0, : last + 1], result.x[2, : last + 1], last
 
@@ -212,20 +220,12 @@ def pendulum_frames(result, times, *, figsize=(9.0, 2.2), wheel_radius=None):
     """
     import matplotlib.pyplot as plt
 
-    result.single("pendulum_frames")
-    if result.plant.state_names[:3] != ("q1", "q1_dot", "q2"):
-        raise ValueError(
-            "pendulum_frames: needs an inertia-wheel pendulum result, got "
-            f"states {result.plant.state_names}"
-        )
+    t, q1, q2, _ = _run(
+        result, "pendulum_frames", ("q1", "q1_dot", "q2"), "an inertia-wheel pendulum"
+    )
     times = list(times)
     if not times:
         raise ValueError("pendulum_frames: give at least one time")
-    finite = np.flatnonzero(np.isfinite(result.x[0]) & np.isfinite(result.x[2]))
-    if not finite.size:
-        raise ValueError("pendulum_frames: the run has no finite samples")
-    last = int(finite[-1]) + 1
-    t, q1, q2 = result.t[:last], result.x[0, :last], result.x[2, :last]
     arm = float(np.mean(result.plant.params.l_1))
     radius = arm / 3 if wheel_radius is None else float(wheel_radius)
     reach = 1.05 * (arm + radius)

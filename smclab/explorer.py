@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import metrics
+from . import metrics, plots
 from .data import scenario
 from .disturbances import Sinusoid
 from .gains import table_5_1
@@ -215,8 +215,8 @@ class Explorer:
         from IPython.display import display
 
         res = self.result = self.simulate()
-        self.metrics.value = _metrics_html(res, self.reference)
-        fig = _figure(res, self.reference)
+        self.metrics.value = _metrics_html(res)
+        fig = _figure(res)
         with self.figure:
             self.figure.clear_output(wait=True)
             display(fig)
@@ -283,16 +283,18 @@ def explore(law="ISMC", setting="simulation", t_final=None, x0=None, reference=N
     return Explorer(law, setting, t_final, x0, reference).widget
 
 
-def _metrics_html(res, r_d):
+def _metrics_html(res):
+    """The run's :func:`smclab.metrics.tracking_metrics` (last 2 s as steady state), as a table."""
     status = res.status
     if not status.ok:
         return f"<b>stopped</b>: {status}"
-    steady = metrics.steady_state_error(res.t, res.y, r_d, window=2.0)
+    with np.errstate(all="ignore"):  # a start on the set point: no change to measure against
+        m = metrics.tracking_metrics(res, window=2.0)
     rows = {
-        "settling time (2 %)": f"{metrics.settling_time(res.t, res.y, r_d):.2f} s",
-        "steady-state error": f"{1e3 * steady:.2f} mm",
-        "energy J = ∫u² dt": f"{metrics.energy(res):.3g}",
-        "chattering index": f"{metrics.chattering_index(res, window=2.0):.3g} /s",
+        "settling time (2 %)": f"{m['settling_time']:.2f} s",
+        "steady-state error": f"{1e3 * m['steady_state_error']:.2f} mm",
+        "energy J = ∫u² dt": f"{m['energy']:.3g}",
+        "chattering index": f"{m['chattering_index']:.3g} /s",
     }
     cells = "".join(
         f"<tr><td>{k}</td><td style='text-align:right'>{v}</td></tr>" for k, v in rows.items()
@@ -300,16 +302,15 @@ def _metrics_html(res, r_d):
     return f"<table>{cells}</table>"
 
 
-def _figure(res, r_d):
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(4, 1, figsize=(6.4, 5.6), dpi=72, sharex=True, layout="constrained")
-    panels = ((res.x[0], "r (m)"), (res.x[2], "β (rad)"), (res.sigma, "σ"), (res.u, "u = ρ"))
-    for ax, (signal, label) in zip(axes, panels):
-        ax.plot(res.t, signal, lw=0.8)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].axhline(r_d, color="k", lw=0.6, ls="--")
-    axes[-1].set_xlabel("t (s)")
-    axes[0].set_title(f"{res.law.name}, Ts = {1e3 * res.Ts:g} ms: {res.status}", fontsize=9)
+def _figure(res):
+    """The run drawn by :func:`smclab.plots.plot_response`: r, beta, sigma and u."""
+    fig = plots.plot_response(
+        {res.law.name: res},
+        signals=("y", "beta", "sigma", "u"),
+        figsize=(6.4, 5.6),
+        title=f"{res.law.name}, Ts = {1e3 * res.Ts:g} ms: {res.status}",
+    )
+    fig.set_dpi(72)
+    fig.get_axes()[0].legend().remove()
+    fig.texts[-1].set_fontsize(9)
     return fig

@@ -28,7 +28,14 @@ from typing import NamedTuple
 import numpy as np
 import sympy as sp
 
-__all__ = ["CanonicalForm", "CanonicalModel", "NormalForm", "lie_derivative"]
+__all__ = [
+    "CanonicalForm",
+    "CanonicalModel",
+    "DerivedForm",
+    "NormalForm",
+    "derived",
+    "lie_derivative",
+]
 
 NO_EXTRAS = MappingProxyType({})
 
@@ -91,6 +98,69 @@ def lie_derivative(expr, field, x):
 _DERIVATIONS = {}  # Model.equations -> derivation; parameter values are bound per model
 
 
+def derived(cache, model, derive):
+    """``derive(model)``, computed once per set of equations and kept in `cache`.
+
+    Models with equal :attr:`~smclab.models.base.Model.equations` (the same
+    plant with other parameter values, a batch's runs) share one symbolic
+    derivation; the parameter values are bound per model afterwards.
+
+    Parameters
+    ----------
+    cache : dict
+        ``Model.equations -> derivation``, one per kind of derivation.
+    model : Model
+        The model whose equations are derived.
+    derive : callable
+        ``derive(model) -> derivation``.
+
+    Returns
+    -------
+    object
+        The derivation.
+    """
+    key = model.equations
+    if key not in cache:
+        cache[key] = derive(model)
+    return cache[key]
+
+
+class DerivedForm:
+    """What :class:`NormalForm` and :class:`~smclab.laws.cascade.CascadeForm` share.
+
+    A subclass names its cache (``_cache``) and its derivation (``_derive``,
+    a dict with at least ``"params"``, the parameter symbols, and ``"fn"``,
+    the numeric function of the state and the parameter values) and takes
+    what it keeps of the derivation in :meth:`_bind`.
+
+    Parameters
+    ----------
+    model : Model
+        The plant whose symbolic form is derived.
+    """
+
+    _cache: dict = {}
+
+    def __init__(self, model):
+        self.model = model
+        d = derived(self._cache, model, type(self)._derive)
+        self.param_symbols = d["params"]
+        self._fn = d["fn"]
+        self._bind(d)
+
+    @staticmethod
+    def _derive(model):
+        raise NotImplementedError
+
+    def _bind(self, d):
+        """Keep what the form needs of the derivation `d` (its expressions)."""
+
+    @cached_property
+    def _param_values(self):
+        p = self.model.params
+        return tuple(getattr(p, s.name) for s in self.param_symbols)
+
+
 def _derive(model):
     """Relative degree, xi, phi, gamma by Lie derivatives, and a numpy function."""
     sym = model.symbolic
@@ -115,7 +185,7 @@ def _derive(model):
     return {"r": r, "xi": lf[:r], "phi": phi, "gamma": lg, "params": params, "fn": fn}
 
 
-class NormalForm:
+class NormalForm(DerivedForm):
     """Canonical form of a :class:`~smclab.models.base.Model` for its output.
 
     Parameters
@@ -145,22 +215,17 @@ class NormalForm:
 
     extras_names = ()
 
-    def __init__(self, model):
-        self.model = model
-        key = model.equations
-        if key not in _DERIVATIONS:
-            _DERIVATIONS[key] = _derive(model)
-        d = _DERIVATIONS[key]
+    _cache = _DERIVATIONS
+
+    @staticmethod
+    def _derive(model):
+        return _derive(model)
+
+    def _bind(self, d):
         self.relative_degree = d["r"]
         self.xi_expr, self.phi_expr, self.gamma_expr = d["xi"], d["phi"], d["gamma"]
-        self.param_symbols = d["params"]
-        self._fn = d["fn"]
 
     # -- numeric -----------------------------------------------------------------
-    @cached_property
-    def _param_values(self):
-        p = self.model.params
-        return tuple(getattr(p, s.name) for s in self.param_symbols)
 
     def evaluate(self, x):
         """The canonical form at state(s) ``x``, in one pass.

@@ -64,13 +64,12 @@ built at once.
 
 from __future__ import annotations
 
-from functools import cached_property
 from types import MappingProxyType
 
 import numpy as np
 import sympy as sp
 
-from ..normal_form import CanonicalForm, CanonicalModel, lie_derivative
+from ..normal_form import CanonicalForm, CanonicalModel, DerivedForm, lie_derivative
 from .ismc import ISMC
 
 __all__ = ["CascadeForm", "CascadeModel", "CascadeISMC"]
@@ -127,7 +126,7 @@ def _derive(model):
     return d
 
 
-class CascadeForm:
+class CascadeForm(DerivedForm):
     """The Case-1 coordinates (4.14) of a plant in the cascaded form (4.7).
 
     Parameters
@@ -158,22 +157,16 @@ class CascadeForm:
     relative_degree = 4
     extras_names = EXTRAS
 
-    def __init__(self, model):
-        self.model = model
-        key = model.equations
-        if key not in _DERIVATIONS:
-            _DERIVATIONS[key] = _derive(model)
-        d = _DERIVATIONS[key]
+    _cache = _DERIVATIONS
+
+    @staticmethod
+    def _derive(model):
+        return _derive(model)
+
+    def _bind(self, d):
         self.f1, self.f2, self.b, self.e_expr = d["f1"], d["f2"], d["b"], d["e"]
         self.f1_x3_expr, self.F_expr, self.a_expr = d["f1_x3"], d["F"], d["a"]
         self.F_rest_expr = d["F_rest"]
-        self.param_symbols = d["params"]
-        self._fn = d["fn"]
-
-    @cached_property
-    def _param_values(self):
-        p = self.model.params
-        return tuple(getattr(p, s.name) for s in self.param_symbols)
 
     def _values(self, x):
         x = np.asarray(x, dtype=float)

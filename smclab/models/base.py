@@ -21,7 +21,7 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from ..normal_form import CanonicalModel
+from ..normal_form import CanonicalModel, derived
 
 __all__ = ["Model", "Constraint", "SymbolicModel"]
 
@@ -248,11 +248,8 @@ class Model(CanonicalModel):
     @cached_property
     def symbolic(self) -> SymbolicModel:
         """The model in sympy, with parameters as symbols (see :class:`SymbolicModel`)."""
-        key = self.equations
-        if key not in _SYMBOLIC:
-            _SYMBOLIC[key] = self._affine_form()
-        f, g, h = _SYMBOLIC[key]
-        x, u = key[0], key[1]
+        f, g, h = derived(_SYMBOLIC, self, type(self)._affine_form)
+        x, u = self.equations[0], self.equations[1]
         p_sym = self.params_class.symbols()
         params = {getattr(p_sym, k): v for k, v in self.params.as_dict().items() if np.ndim(v) == 0}
         return SymbolicModel(x=x, u=u, f=f, g=g, h=h, params=params)
