@@ -80,9 +80,14 @@ class Reference:
         return np.asarray(self.derivatives(t.reshape(-1), 0)[0]).reshape(t.shape)
 
 
+def _is_array(t):
+    """Whether `t` is an array of times (a 1-D array), not one time; cheap for a float."""
+    return isinstance(t, np.ndarray) and t.ndim > 0
+
+
 def _zeros_above(value, t, n):
     """``[value, 0, ..., 0]`` (n zeros) at time(s) `t`: a list, or ``(n + 1, t.size)``."""
-    if np.ndim(t) == 0:
+    if not _is_array(t):
         return [value] + [0.0] * n
     out = np.zeros((n + 1, np.size(t)))
     out[0] = value
@@ -142,7 +147,7 @@ class Piecewise(Reference):
 
     def derivatives(self, t, n):
         level = self.levels[self._index(t)]
-        return _zeros_above(float(level) if np.ndim(t) == 0 else level, t, n)
+        return _zeros_above(level if _is_array(t) else float(level), t, n)
 
     def __call__(self, t):
         return self.levels[self._index(np.asarray(t, dtype=float))]
@@ -202,7 +207,7 @@ class Sinusoid(Reference):
         return self.amplitude, self.omega, self.offset, self.phase
 
     def derivatives(self, t, n):
-        if np.ndim(t):
+        if _is_array(t):
             arg = self.omega * np.asarray(t, dtype=float) + self.phase
             out = np.empty((n + 1, arg.size))
             out[0] = self.offset + self.amplitude * np.sin(arg)
@@ -248,7 +253,7 @@ class FunctionReference(Reference):
         self.fn = fn
 
     def derivatives(self, t, n):
-        if np.ndim(t):
+        if _is_array(t):
             values = np.array([float(self.fn(ti)) for ti in np.asarray(t, dtype=float).tolist()])
             return _zeros_above(values, t, n)
         return [float(self.fn(t))] + [0.0] * n

@@ -312,14 +312,14 @@ class Law(Controller):
             raise NotImplementedError(
                 f"{type(self).__name__} defines neither kernel() nor _evaluate()"
             )
-        out = kernel.control(
-            *kernel.gains, *(state[name] for name in self.state_names), e, r_n, form.phi, form.gamma
-        )
+        names = self.state_names
+        states = [state[name] for name in names]
+        out = kernel.control(*kernel.gains, *states, e, r_n, form.phi, form.gamma)
         if kernel.sigma:
             u, sigma, *rates = out
         else:
             (u, *rates), sigma = out, np.zeros(np.shape(e)[1:])
-        return LawOutput(u, sigma, dict(zip(self.state_names, rates)))
+        return LawOutput(u, sigma, dict(zip(names, rates)) if names else {})
 
     def check_model(self, normal_form):
         """Raise if the controller's canonical form is not the one the law is written for.
