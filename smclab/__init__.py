@@ -27,32 +27,92 @@ __version__ = "0.1.0"
 
 #: Public name -> the submodule that defines it.
 _EXPORTS = {
-    "BallBeam": "models", "Pendulum": "models", "InertiaWheelPendulum": "models",
-    "Integrator": "models", "Model": "models",
-    "BallBeamParams": "params", "PendulumParams": "params", "InertiaWheelParams": "params",
+    "BallBeam": "models",
+    "Pendulum": "models",
+    "InertiaWheelPendulum": "models",
+    "Integrator": "models",
+    "Model": "models",
+    "BallBeamParams": "params",
+    "PendulumParams": "params",
+    "InertiaWheelParams": "params",
     "DataFileError": "data",
-    "NormalForm": "normal_form", "CanonicalForm": "normal_form",
-    "Law": "laws", "FOSMC": "laws", "SuperTwisting": "laws", "SmoothSuperTwisting": "laws",
-    "ISMC": "laws", "FTSMC": "laws", "PolePlacement": "laws", "place_gains": "laws",
-    "chain_of_integrators": "laws", "CascadeISMC": "laws", "CascadeModel": "laws",
-    "Constant": "reference", "Piecewise": "reference", "Sinusoid": "reference",
-    "simulate": "simulation", "SimulationResult": "simulation", "RunStatus": "simulation",
+    "NormalForm": "normal_form",
+    "CanonicalForm": "normal_form",
+    "Law": "laws",
+    "FOSMC": "laws",
+    "SuperTwisting": "laws",
+    "SmoothSuperTwisting": "laws",
+    "ISMC": "laws",
+    "FTSMC": "laws",
+    "PolePlacement": "laws",
+    "place_gains": "laws",
+    "chain_of_integrators": "laws",
+    "CascadeISMC": "laws",
+    "CascadeModel": "laws",
+    "Constant": "reference",
+    "Piecewise": "reference",
+    "Sinusoid": "reference",
+    "simulate": "simulator",
+    "SimulationResult": "simulation",
+    "RunStatus": "simulation",
     "SimulationError": "simulation",
 }
 #: Submodules reachable as attributes of the package (``smclab.metrics``, ...).
-_SUBMODULES = ("animation", "compiled", "data", "disturbances", "explorer", "gains", "laws",
-               "metrics", "models", "normal_form", "params", "phase", "plots", "reference",
-               "report", "sensors", "simulation", "validation")
+_SUBMODULES = (
+    "animation",
+    "compiled",
+    "data",
+    "disturbances",
+    "explorer",
+    "gains",
+    "laws",
+    "metrics",
+    "models",
+    "normal_form",
+    "params",
+    "phase",
+    "plots",
+    "reference",
+    "report",
+    "sensors",
+    "simulation",
+    "simulator",
+    "validation",
+)
 
 __all__ = [
-    "BallBeam", "Pendulum", "InertiaWheelPendulum", "Integrator", "Model",
-    "BallBeamParams", "PendulumParams", "InertiaWheelParams", "DataFileError",
-    "NormalForm", "CanonicalForm",
-    "Law", "FOSMC", "SuperTwisting", "SmoothSuperTwisting", "ISMC", "FTSMC",
-    "PolePlacement", "place_gains", "chain_of_integrators", "CascadeISMC", "CascadeModel",
-    "metrics", "plots", "sensors",
-    "Constant", "Piecewise", "Sinusoid",
-    "simulate", "SimulationResult", "RunStatus", "SimulationError",
+    "BallBeam",
+    "Pendulum",
+    "InertiaWheelPendulum",
+    "Integrator",
+    "Model",
+    "BallBeamParams",
+    "PendulumParams",
+    "InertiaWheelParams",
+    "DataFileError",
+    "NormalForm",
+    "CanonicalForm",
+    "Law",
+    "FOSMC",
+    "SuperTwisting",
+    "SmoothSuperTwisting",
+    "ISMC",
+    "FTSMC",
+    "PolePlacement",
+    "place_gains",
+    "chain_of_integrators",
+    "CascadeISMC",
+    "CascadeModel",
+    "metrics",
+    "plots",
+    "sensors",
+    "Constant",
+    "Piecewise",
+    "Sinusoid",
+    "simulate",
+    "SimulationResult",
+    "RunStatus",
+    "SimulationError",
 ]
 
 
@@ -74,10 +134,22 @@ def __dir__() -> list[str]:
 if TYPE_CHECKING:  # what the names are, for type checkers and IDEs
     from . import metrics, plots, sensors
     from .data import DataFileError
-    from .laws import (FOSMC, FTSMC, ISMC, CascadeISMC, CascadeModel, Law, PolePlacement,
-                       SmoothSuperTwisting, SuperTwisting, chain_of_integrators, place_gains)
+    from .laws import (
+        FOSMC,
+        FTSMC,
+        ISMC,
+        CascadeISMC,
+        CascadeModel,
+        Law,
+        PolePlacement,
+        SmoothSuperTwisting,
+        SuperTwisting,
+        chain_of_integrators,
+        place_gains,
+    )
     from .models import BallBeam, InertiaWheelPendulum, Integrator, Model, Pendulum
     from .normal_form import CanonicalForm, NormalForm
     from .params import BallBeamParams, InertiaWheelParams, PendulumParams
     from .reference import Constant, Piecewise, Sinusoid
-    from .simulation import RunStatus, SimulationError, SimulationResult, simulate
+    from .simulation import RunStatus, SimulationError, SimulationResult
+    from .simulator import simulate

@@ -4,27 +4,42 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import disturbances
 from ..models.base import Model
 from ..normal_form import NormalForm
-from ..simulation.result import RunStatus, SimulationResult
+from ..reference import Sinusoid
+from ..simulation.result import STOP_CODES, RunStatus, diverged_reason, make_result, singular_reason
 from . import codegen
 from .cache import load_module
+from .sensors import sensor_arguments, sensor_stages
 
-__all__ = ["simulate_compiled", "SUPPORTED"]
+__all__ = ["run_compiled", "SUPPORTED"]
 
 #: The laws with a kernel, by class name (what the error messages list).
-SUPPORTED = ("FOSMC", "SuperTwisting", "SmoothSuperTwisting (integrate_output=False)", "ISMC",
-             "FTSMC", "PolePlacement")
+SUPPORTED = (
+    "FOSMC",
+    "SuperTwisting",
+    "SmoothSuperTwisting (integrate_output=False)",
+    "ISMC",
+    "FTSMC",
+    "PolePlacement",
+)
 
 _OWNER = "simulate(backend='numba')"
-_SOURCES = {}     # structure key -> generated source, so that sympy prints it once per process
-_CODES = {0: "ok", 1: "diverged", 2: "left domain", 3: "singular"}
+_SOURCES = {}  # LoopSpec -> generated source, so that sympy prints it once per process
 
 
-def simulate_compiled(plan, disturbance, state_disturbance, sensor):
-    """Run `plan` compiled; the raw `disturbance`, `state_disturbance` and `sensor` arguments
-    of :func:`smclab.simulate` say which compiled form they take.
+def run_compiled(plan):
+    """The compiled backend: the runs of `plan` one after the other, in generated code.
+
+    Parameters
+    ----------
+    plan : Plan
+        The checked arguments of :func:`smclab.simulate`; its disturbances and
+        sensor are data, which say which compiled form they take.
+
+    Returns
+    -------
+    SimulationResult
 
     Raises
     ------
@@ -34,6 +49,7 @@ def simulate_compiled(plan, disturbance, state_disturbance, sensor):
         saying what is supported.
     """
     law, plant, model = plan.law, plan.plant, plan.model
+    disturbance, state_disturbance, sensor = plan.disturbance, plan.state_disturbance, plan.sensor
     kernel = _kernel(law)
     nf = _normal_form(model)
     N = plan.n_runs
@@ -44,75 +60,122 @@ def simulate_compiled(plan, disturbance, state_disturbance, sensor):
     R = _reference_table(law.reference, t, r)
     d_kind, D = _disturbance(disturbance, N)
     W = _state_disturbance(state_disturbance, n, N)
-    from .sensors import sensor_arguments, sensor_stages
     stages = sensor_stages(sensor)
     sensor_args, noise = sensor_arguments(sensor, stages, plan.n_steps, plan.runs_shape, N)
 
-    key = (plant.equations, nf.model.equations, kernel.control, kernel.initial, kernel.sigma,
-           len(kernel.gains), ns, _stage_key(stages), d_kind, W is not None,
-           _constraints_key(plant))
-    source = _SOURCES.get(key)
+    spec = codegen.LoopSpec(
+        equations=plant.equations,
+        canonical=codegen.canonical_expressions(nf),
+        domain=codegen.domain_conditions(plant),
+        control=kernel.control,
+        initial=kernel.initial,
+        sigma=kernel.sigma,
+        n_gains=len(kernel.gains),
+        n_states=ns,
+        stages=stages,
+        disturbance=d_kind,
+        state_disturbance=W is not None,
+    )
+    source = _SOURCES.get(spec)
     if source is None:
-        spec = codegen.LoopSpec(plant, nf, kernel, ns, stages, d_kind, W is not None)
-        source = _SOURCES[key] = codegen.module_source(spec)
+        source = _SOURCES[spec] = codegen.module_source(spec)
     module = load_module(source)
 
     X0 = np.ascontiguousarray((plan.x0 if not plan.single else plan.x0[:, None]).T)
-    P = _parameters(plant.params, codegen.plant_parameters(plant), N)
+    P = _parameters(plant.params, codegen.plant_parameters(plant.equations), N)
     PC = _parameters(nf.model.params, nf.param_symbols, N)
+    INIT, INIT_SET = _initial_states(law, N)
+    every = plan.record_every
+    out = _outputs(plan, n, r if stages else 0, ns)
+    code, k_stop = np.zeros(N, dtype=np.int64), np.zeros(N, dtype=np.int64)
+    x_stop, v_stop = np.zeros((N, n)), np.zeros((N, 2))
+    DT = np.diff(t) if every > 1 else np.zeros(1)
+    gains = [np.ascontiguousarray(g, dtype=float) if np.ndim(g) else g for g in kernel.gains]
+    module.simulate_runs(
+        X0,
+        P,
+        PC,
+        R,
+        *gains,
+        INIT,
+        INIT_SET,
+        *D,
+        W if W is not None else np.zeros((N, n)),
+        DT,
+        plan.Ts,
+        plan.t0,
+        plan.n_steps,
+        plan.substeps,
+        every,
+        -1.0 if plan.u_max is None else plan.u_max,
+        plan.divergence_bound,
+        -1.0 if plan.gamma_min is None else plan.gamma_min,
+        *sensor_args,
+        noise,
+        *out.values(),
+        code,
+        k_stop,
+        x_stop,
+        v_stop,
+    )
+    return _result(plan, out, code, k_stop, x_stop, v_stop, disturbance is not None, stages)
+
+
+def _initial_states(law, N):
+    """``(INIT, INIT_SET)``: the internal states' starting values the user set, per run."""
+    ns = len(law.state_names)
     INIT = np.zeros((N, ns))
     INIT_SET = np.zeros(ns, dtype=np.bool_)
     for j, name in enumerate(law.state_names):
         if name in law.initial:
             INIT[:, j] = np.broadcast_to(np.asarray(law.initial[name], dtype=float), (N,))
             INIT_SET[j] = True
-    every = plan.record_every
+    return INIT, INIT_SET
+
+
+def _outputs(plan, n, n_xi, ns):
+    """The compiled loop's output buffers, by argument name (empty where nothing is kept)."""
+    N, every = plan.n_runs, plan.record_every
     n_rec = plan.n_steps // every + 1
-    out = dict(
-        out_x=np.empty((N, n_rec, n)), out_xi=np.empty((N, n_rec, r if stages else 0)),
-        out_u=np.empty((N, n_rec)), out_sigma=np.empty((N, n_rec)),
-        out_d=np.empty((N, n_rec if disturbance is not None else 0)),
+    summed = n_rec if every > 1 else 0
+    return dict(
+        out_x=np.empty((N, n_rec, n)),
+        out_xi=np.empty((N, n_rec, n_xi)),
+        out_u=np.empty((N, n_rec)),
+        out_sigma=np.empty((N, n_rec)),
+        out_d=np.empty((N, n_rec if plan.disturbance is not None else 0)),
         out_law=np.empty((ns, N, n_rec)),
-        out_energy=np.empty((N, n_rec if every > 1 else 0)),
-        out_var=np.empty((N, n_rec if every > 1 else 0)))
-    code, k_stop = np.zeros(N, dtype=np.int64), np.zeros(N, dtype=np.int64)
-    x_stop, v_stop = np.zeros((N, n)), np.zeros((N, 2))
-    DT = np.diff(t) if every > 1 else np.zeros(1)
-    gains = [np.ascontiguousarray(g, dtype=float) if np.ndim(g) else g for g in kernel.gains]
-    module.simulate_runs(
-        X0, P, PC, R, *gains, INIT, INIT_SET, *D, W if W is not None else np.zeros((N, n)),
-        DT, plan.Ts, plan.t0, plan.n_steps, plan.substeps, every,
-        -1.0 if plan.u_max is None else plan.u_max, plan.divergence_bound,
-        -1.0 if plan.gamma_min is None else plan.gamma_min, *sensor_args, noise,
-        *out.values(), code, k_stop, x_stop, v_stop)
-    return _result(plan, out, code, k_stop, x_stop, v_stop, disturbance is not None, stages)
+        out_energy=np.empty((N, summed)),
+        out_var=np.empty((N, summed)),
+    )
 
 
 def _kernel(law):
-    """The law's kernel, if its arithmetic is the one its kernel describes."""
-    owner = next(c for c in type(law).__mro__ if "kernel" in vars(c))
-    same = all(getattr(type(law), m) is getattr(owner, m)
-               for m in ("_evaluate", "_initial_state", "evaluate", "initial_state", "errors"))
-    kernel = law.kernel() if same else None
+    """The law's kernel (:meth:`~smclab.laws.base.Law.kernel`): what the compiled loop runs."""
+    kernel = law.kernel() if callable(getattr(law, "kernel", None)) else None
     if kernel is None:
-        raise ValueError(f"{_OWNER}: the law {type(law).__name__} ({law.name}) has no compiled "
-                         f"form; supported: {', '.join(SUPPORTED)}. Use backend='numpy'")
+        raise ValueError(
+            f"{_OWNER}: the law {type(law).__name__} ({law.name}) has no compiled "
+            f"form; supported: {', '.join(SUPPORTED)}. Use backend='numpy'"
+        )
     return kernel
 
 
 def _normal_form(model):
     nf = getattr(model, "normal_form", None)
     if not isinstance(model, Model) or not isinstance(nf, NormalForm):
-        raise ValueError(f"{_OWNER}: the controller's model must be a plant model (its "
-                         f"input-output canonical form), got {type(model).__name__}; the "
-                         "Case-1 CascadeModel runs with backend='numpy'")
+        raise ValueError(
+            f"{_OWNER}: the controller's model must be a plant model (its "
+            f"input-output canonical form), got {type(model).__name__}; the "
+            "Case-1 CascadeModel runs with backend='numpy'"
+        )
     return nf
 
 
 def _reference_table(ref, t, r):
-    """``[r_d, r_d', ..., r_d^(r)]`` at every sample time, from ``ref.derivatives`` as the
-    numpy loop takes them (any :class:`~smclab.reference.Reference`, a function of t too)."""
-    return np.array([ref.derivatives(tk, r) for tk in t.tolist()], dtype=float)
+    """``[r_d, r_d', ..., r_d^(r)]`` at every sample time (shape ``(t.size, r + 1)``), from one
+    call of ``ref.derivatives`` on the array of times."""
+    return np.ascontiguousarray(np.asarray(ref.derivatives(t, r), dtype=float).T)
 
 
 def _disturbance(d, N):
@@ -120,12 +183,14 @@ def _disturbance(d, N):
     zero = np.zeros(1)
     if d is None:
         return "none", (zero, zero, zero, zero)
-    if isinstance(d, disturbances.Sinusoid):
+    if isinstance(d, Sinusoid):
         return "sinusoid", tuple(_per_run(v, N) for v in d.values())
     if callable(d):
-        raise ValueError(f"{_OWNER}: the disturbance {d!r} is a Python function, which the "
-                         "compiled loop cannot call; supported: a number, one number per run "
-                         "or smclab.disturbances.Sinusoid (or use backend='numpy')")
+        raise ValueError(
+            f"{_OWNER}: the disturbance {d!r} is a Python function, which the "
+            "compiled loop cannot call; supported: a number, one number per run "
+            "or smclab.Sinusoid (or use backend='numpy')"
+        )
     return "constant", (_per_run(d, N), zero, zero, zero)
 
 
@@ -133,9 +198,11 @@ def _state_disturbance(w, n, N):
     if w is None:
         return None
     if callable(w):
-        raise ValueError(f"{_OWNER}: state_disturbance {w!r} is a Python function, which the "
-                         f"compiled loop cannot call; supported: an array of shape ({n},) or "
-                         f"({n}, N) (or use backend='numpy')")
+        raise ValueError(
+            f"{_OWNER}: state_disturbance {w!r} is a Python function, which the "
+            f"compiled loop cannot call; supported: an array of shape ({n},) or "
+            f"({n}, N) (or use backend='numpy')"
+        )
     w = np.asarray(w, dtype=float)
     return np.ascontiguousarray(np.broadcast_to(w.reshape(n, -1), (n, N)).T)
 
@@ -152,21 +219,8 @@ def _parameters(params, symbols, N):
     return P
 
 
-def _stage_key(stages):
-    return tuple((kind, repr(data)) for kind, data in stages)
-
-
-def _constraints_key(plant):
-    """What the domain's generated text depends on: each constraint and the values it holds."""
-    return tuple((c.name, c.rule, tuple(repr(cell.cell_contents)
-                                        for cell in (c.holds.__closure__ or ())))
-                 for c in plant.constraints)
-
-
 def _result(plan, out, code, k_stop, x_stop, v_stop, has_d, stages):
     """The :class:`SimulationResult` the numpy loop would return, from the compiled buffers."""
-    from ..simulation.loop import diverged_reason, singular_reason
-
     single, Ts, t0 = plan.single, plan.Ts, plan.t0
 
     def shaped(a, state_axis):
@@ -191,25 +245,31 @@ def _result(plan, out, code, k_stop, x_stop, v_stop, has_d, stages):
             if c == 1:
                 reason = diverged_reason(plan.plant, x, plan.divergence_bound)
             else:
-                plant = plan.plant if single or plan.plant.params.batch_size is None \
+                plant = (
+                    plan.plant
+                    if single or plan.plant.params.batch_size is None
                     else plan.plant.take([i])
+                )
                 violated = plant.domain_violations(x if single else x[:, None])
                 constraint, _, value = violated[0]
                 reason = constraint.message(np.asarray(value).reshape(-1)[0])
-        statuses.append(RunStatus(_CODES[c], float(when), reason))
+        statuses.append(RunStatus(STOP_CODES[c], float(when), reason))
     every = plan.record_every
     n_rec = out["out_u"].shape[1]
     t_rec = plan.t0 + plan.Ts * every * np.arange(n_rec)
-    law_states = {name: shaped(out["out_law"][j], False)
-                  for j, name in enumerate(plan.law.state_names)}
-    return SimulationResult(
-        t=t_rec, x=shaped(out["out_x"], True), u=shaped(out["out_u"], False),
-        sigma=shaped(out["out_sigma"], False),
+    law_states = {
+        name: shaped(out["out_law"][j], False) for j, name in enumerate(plan.law.state_names)
+    }
+    return make_result(
+        plan,
+        t_rec,
+        shaped(out["out_x"], True),
+        shaped(out["out_u"], False),
+        shaped(out["out_sigma"], False),
+        law_states,
+        statuses[0] if single else statuses,
         measured_xi=shaped(out["out_xi"], True) if stages else None,
-        controller_model=plan.model,
-        reference=np.asarray(plan.law.reference(t_rec), dtype=float) + np.zeros(n_rec),
-        disturbance=shaped(out["out_d"], False) if has_d else None, law_states=law_states,
-        status=statuses[0] if single else statuses, plant=plan.plant, law=plan.law, Ts=Ts,
-        record_every=every,
+        disturbance=shaped(out["out_d"], False) if has_d else None,
         u_energy=shaped(out["out_energy"], False) if every > 1 else None,
-        u_variation=shaped(out["out_var"], False) if every > 1 else None)
+        u_variation=shaped(out["out_var"], False) if every > 1 else None,
+    )

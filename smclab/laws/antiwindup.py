@@ -6,12 +6,12 @@ import numpy as np
 
 from .. import validation
 from .base import LawOutput
-from .ismc import ISMC, ismc_with_nominal
+from .ismc import ISMCVariant, ismc_with_nominal
 
 __all__ = ["AntiWindupISMC"]
 
 
-class AntiWindupISMC(ISMC):
+class AntiWindupISMC(ISMCVariant):
     r"""ISMC (4.31)-(4.34) for an actuator ``|rho| <= u_max``: the nominal input is
     limited to the room the switching term leaves, and ``z`` integrates the limited one.
 
@@ -63,6 +63,7 @@ class AntiWindupISMC(ISMC):
         gamma, drift = form.gamma, form.phi - r_n
         room = np.maximum(np.abs(gamma) * self.u_max - self.K, 0.0)
         limited = np.clip(-self.k0 @ e, drift - room, drift + room)
-        u, sigma, z_rate = ismc_with_nominal(self.c, self.K, state["z"], e, limited, r_n,
-                                             form.phi, gamma)
+        u, sigma, z_rate = ismc_with_nominal(
+            self.c, self.K, state["z"], e, limited, r_n, form.phi, gamma
+        )
         return LawOutput(np.clip(u, -self.u_max, self.u_max), sigma, {"z": z_rate})

@@ -26,7 +26,7 @@ import numpy as np
 from .. import validation
 from ..reference import as_reference
 
-__all__ = ["Law", "LawKernel", "LawOutput", "SurfaceLaw", "hurwitz_roots"]
+__all__ = ["Controller", "Law", "LawKernel", "LawOutput", "SurfaceLaw", "hurwitz_roots"]
 
 
 class LawOutput(NamedTuple):
@@ -81,6 +81,18 @@ def hurwitz_roots(coeffs):
     """Roots of a polynomial (highest power first) and whether all have Re < 0.
 
     Uses python-control, so a notebook can show the same poles with its tools.
+
+    Parameters
+    ----------
+    coeffs : array_like
+        The coefficients, highest power first.
+
+    Returns
+    -------
+    roots : ndarray of complex
+        Sorted.
+    hurwitz : bool
+        Whether all have negative real part.
     """
     import control
 
@@ -103,13 +115,19 @@ def poly_string(coeffs, var="s"):
     return " + ".join(terms).replace("+ -", "- ")
 
 
-class Law:
-    """Base class of the control laws.
+class Controller:
+    """What :func:`smclab.simulate` runs: the base of every control law.
+
+    A controller maps the measurement at a sample (the controller model's
+    :class:`~smclab.normal_form.CanonicalForm`, which also carries the
+    measured state ``form.x``) and its internal states to the input; the
+    simulator owns the internal states. :class:`Law` acts on the canonical
+    form through the tracking errors; :class:`~smclab.laws.classical.StateLaw`
+    feeds back the measured state and has neither a reference nor a relative
+    degree.
 
     Parameters
     ----------
-    reference : float, callable or Reference, default 0
-        The reference ``r_d(t)`` for the output.
     strict : bool, default True
         Refuse gains whose nominal closed loop is not Hurwitz. With
         ``strict=False`` such gains are accepted (and :attr:`is_hurwitz` is
@@ -123,39 +141,32 @@ class Law:
     #: Names of the pieces of :attr:`CanonicalForm.extras` the law needs.
     needs_extras: tuple = ()
 
-    def __init__(self, reference=0.0, strict=True):
-        self.reference = as_reference(reference)
+    def __init__(self, strict=True):
         self.strict = bool(strict)
-        self.initial = {}      # internal states' starting values chosen by the user
-
-    # -- to be provided by each law ----------------------------------------------
-    @property
-    def order(self) -> int:
-        """Relative degree of the plant the gains are written for."""
-        raise NotImplementedError
+        self.initial = {}  # internal states' starting values chosen by the user
 
     def polynomial(self):
         """Characteristic polynomial (highest power first) of the nominal closed loop."""
-        raise NotImplementedError
-
-    def _initial_state(self, e, form):
-        """The law's own choice of internal states from the first errors ``e``."""
-        return {}
-
-    def _evaluate(self, e, r_n, state, form):
-        """:class:`LawOutput` from the errors, the feed-forward ``r_d^(n)``, the
-        internal states and the canonical form."""
         raise NotImplementedError
 
     def gains(self) -> dict:
         """The law's gains by name (for tables and JSON results)."""
         raise NotImplementedError
 
-    def kernel(self):
-        """The law's arithmetic as a :class:`LawKernel`, or None if it has none.
+    def check_model(self, normal_form):
+        """Raise if the controller's canonical form is not one the law is written for."""
+        raise NotImplementedError
 
-        Laws with a kernel can be simulated with ``backend="numba"``.
-        """
+    def initial_state(self, t, form):
+        """The internal states at the first sample (a dict, one entry per state name)."""
+        raise NotImplementedError
+
+    def evaluate(self, t, state, form):
+        """The :class:`LawOutput` at one sample."""
+        raise NotImplementedError
+
+    def kernel(self):
+        """The law's arithmetic as a :class:`LawKernel`, or None (see :meth:`Law.kernel`)."""
         return None
 
     # -- shared machinery --------------------------------------------------------
@@ -175,7 +186,140 @@ class Law:
                 f"{self.name}: {what} gives the characteristic polynomial "
                 f"{poly_string(self.polynomial())} with roots "
                 f"{', '.join(f'{r:.4g}' for r in roots)}; not all have negative real part "
-                "(not Hurwitz). Pass strict=False to simulate it anyway.")
+                "(not Hurwitz). Pass strict=False to simulate it anyway."
+            )
+
+    def with_initial_state(self, **states):
+        """A copy of the law whose internal states start at the given values.
+
+        Parameters
+        ----------
+        **states : float or array_like of shape (N,)
+            Starting values by state name (``omega`` for STA, ``z`` for ISMC
+            and SSTA, ...), one per run of a batch if arrays. They replace the
+            law's own choice, e.g. ISMC's ``z(0) = -sigma0`` (set ``z=0`` to see
+            the reaching phase that (3.35)'s ``z(0) = 0`` brings back).
+
+        Raises
+        ------
+        ValueError
+            If a name is not one of the law's internal states.
+        """
+        unknown = sorted(set(states) - set(self.state_names))
+        if unknown:
+            raise ValueError(
+                f"{self.name}: no internal state(s) {unknown}; it has {list(self.state_names)}"
+            )
+        for k, v in states.items():
+            validation.finite(self.name, f"initial {k}", v)
+        new = copy.copy(self)
+        new.initial = {**self.initial, **states}
+        return new
+
+    def __repr__(self):
+        gains = ", ".join(f"{k}={_repr_gain(v)}" for k, v in self.gains().items())
+        return f"{type(self).__name__}({gains})"
+
+
+class Law(Controller):
+    """Base class of the laws on the canonical form, through the tracking errors.
+
+    Parameters
+    ----------
+    reference : float, callable or Reference, default 0
+        The reference ``r_d(t)`` for the output.
+    strict : bool, default True
+        See :class:`Controller`.
+    """
+
+    def __init__(self, reference=0.0, strict=True):
+        super().__init__(strict)
+        self.reference = as_reference(reference)
+
+    # -- to be provided by each law ----------------------------------------------
+    @property
+    def order(self) -> int:
+        """Relative degree of the plant the gains are written for."""
+        raise NotImplementedError
+
+    def kernel(self):
+        """The law's arithmetic as a :class:`LawKernel`, or None if it has none.
+
+        A law with a kernel is defined by it: :meth:`initial_state` and
+        :meth:`evaluate` call its functions on arrays (all runs at once), and
+        ``backend="numba"`` compiles them. A subclass that writes its own
+        arithmetic instead (:meth:`_evaluate`, :meth:`_initial_state`,
+        :meth:`errors`, ...) has no kernel unless it defines one too (see
+        :meth:`__init_subclass__`).
+
+        Returns
+        -------
+        LawKernel or None
+        """
+        return None
+
+    #: The methods that make up a law's arithmetic: a class defining one of them
+    #: without defining :meth:`kernel` is no longer described by an inherited kernel.
+    _ARITHMETIC = ("_evaluate", "_initial_state", "errors", "evaluate", "initial_state")
+
+    #: The kernel method a subclass's own arithmetic builds on (``super()._evaluate(...)``)
+    #: when :meth:`__init_subclass__` took the inherited one away; None: :meth:`kernel`.
+    _parent_kernel = None
+
+    def __init_subclass__(cls, **kwargs):
+        """A subclass that writes its own arithmetic but no :meth:`kernel` gets none.
+
+        So the compiled backend, which runs a law's kernel, never runs a parent's
+        kernel in place of the arithmetic a subclass changed; the base class's
+        :meth:`_evaluate` and :meth:`_initial_state`, which such a subclass may
+        still call through ``super()``, keep using the parent's kernel.
+        """
+        super().__init_subclass__(**kwargs)
+        own = vars(cls)
+        if "kernel" not in own and any(m in own for m in Law._ARITHMETIC):
+            if cls.kernel is not Law.kernel:
+                cls._parent_kernel = cls.kernel
+            cls.kernel = Law.kernel
+
+    def _arithmetic(self):
+        """The kernel the base class's :meth:`_evaluate` and :meth:`_initial_state` use."""
+        cls = type(self)
+        return (cls._parent_kernel or cls.kernel)(self)
+
+    def _initial_state(self, e, form):
+        """The law's own choice of internal states from the first errors ``e``.
+
+        The kernel's ``initial`` function if it has one, else zero for each
+        of :attr:`state_names`.
+        """
+        kernel = self._arithmetic()
+        if kernel is not None and kernel.initial is not None:
+            return dict(zip(self.state_names, kernel.initial(*kernel.gains, e)))
+        zero = np.zeros(np.shape(e)[1:])
+        return {name: zero for name in self.state_names}
+
+    def _evaluate(self, e, r_n, state, form):
+        """:class:`LawOutput` from the errors, the feed-forward ``r_d^(n)``, the
+        internal states and the canonical form: the kernel's ``control`` on arrays.
+
+        Raises
+        ------
+        NotImplementedError
+            For a law with neither a kernel nor an ``_evaluate`` of its own.
+        """
+        kernel = self._arithmetic()
+        if kernel is None:
+            raise NotImplementedError(
+                f"{type(self).__name__} defines neither kernel() nor _evaluate()"
+            )
+        names = self.state_names
+        states = [state[name] for name in names]
+        out = kernel.control(*kernel.gains, *states, e, r_n, form.phi, form.gamma)
+        if kernel.sigma:
+            u, sigma, *rates = out
+        else:
+            (u, *rates), sigma = out, np.zeros(np.shape(e)[1:])
+        return LawOutput(u, sigma, dict(zip(names, rates)) if names else {})
 
     def check_model(self, normal_form):
         """Raise if the controller's canonical form is not the one the law is written for.
@@ -188,15 +332,18 @@ class Law:
             raise ValueError(
                 f"{self.name} with these gains is written for relative degree "
                 f"{self.order}, but the output of {type(normal_form.model).__name__} has "
-                f"relative degree {r}")
+                f"relative degree {r}"
+            )
         self._check_extras(getattr(normal_form, "extras_names", ()))
 
     def _check_extras(self, names):
         missing = [k for k in self.needs_extras if k not in names]
         if missing:
-            raise TypeError(f"{self.name} needs the canonical form's {missing}, which this "
-                            "form does not supply: simulate with "
-                            "controller_model=CascadeModel(plant)")
+            raise TypeError(
+                f"{self.name} needs the canonical form's {missing}, which this "
+                "form does not supply: simulate with "
+                "controller_model=CascadeModel(plant)"
+            )
 
     def errors(self, t, xi):
         """Tracking errors ``e_i = xi_i - r_d^(i-1)`` and the feed-forward ``r_d^(n)``."""
@@ -225,8 +372,9 @@ class Law:
         e, _ = self.errors(t, form.xi)
         runs = np.shape(e)[1:]
         state = self._initial_state(e, form)
-        state.update({k: np.asarray(v, dtype=float) + np.zeros(runs)
-                      for k, v in self.initial.items()})
+        state.update(
+            {k: np.asarray(v, dtype=float) + np.zeros(runs) for k, v in self.initial.items()}
+        )
         return {k: np.array(v, dtype=float) for k, v in state.items()}
 
     def evaluate(self, t, state, form):
@@ -248,32 +396,6 @@ class Law:
         e, r_n = self.errors(t, form.xi)
         return self._evaluate(e, r_n, state, form)
 
-    def with_initial_state(self, **states):
-        """A copy of the law whose internal states start at the given values.
-
-        Parameters
-        ----------
-        **states : float or array_like of shape (N,)
-            Starting values by state name (``omega`` for STA, ``z`` for ISMC
-            and SSTA, ...), one per run of a batch if arrays. They replace the
-            law's own choice, e.g. ISMC's ``z(0) = -sigma0`` (set ``z=0`` to see
-            the reaching phase that (3.35)'s ``z(0) = 0`` brings back).
-
-        Raises
-        ------
-        ValueError
-            If a name is not one of the law's internal states.
-        """
-        unknown = sorted(set(states) - set(self.state_names))
-        if unknown:
-            raise ValueError(f"{self.name}: no internal state(s) {unknown}; it has "
-                             f"{list(self.state_names)}")
-        for k, v in states.items():
-            validation.finite(self.name, f"initial {k}", v)
-        new = copy.copy(self)
-        new.initial = {**self.initial, **states}
-        return new
-
     def __repr__(self):
         gains = ", ".join(f"{k}={_repr_gain(v)}" for k, v in self.gains().items())
         return f"{type(self).__name__}({gains}, reference={self.reference!r})"
@@ -285,9 +407,16 @@ class SurfaceLaw(Law):
     FOSMC, STA and SSTA slide on (5.6) with ``m = n - 1``; FTSMC's ``S`` (5.29)
     stops one order earlier, ``m = n - 2``. The nominal closed loop is the
     surface's own dynamics, ``s^m + c_m s^(m-1) + ... + c_1``.
+
+    Parameters
+    ----------
+    c : sequence of float
+        ``(c_1, ..., c_m)``, positive (finite with ``strict=False``) and Hurwitz.
+    reference, strict
+        See :class:`Law`.
     """
 
-    _order_above_surface = 1   # n - m
+    _order_above_surface = 1  # n - m
 
     def __init__(self, c, reference=0.0, strict=True):
         super().__init__(reference, strict)

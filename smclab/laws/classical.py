@@ -17,10 +17,9 @@ import control
 import numpy as np
 
 from .. import validation
-from .base import Law, LawOutput
+from .base import Controller, LawOutput
 
-__all__ = ["StateLaw", "LQR", "CollocatedPFL", "NonCollocatedPFL", "EnergySwingUp",
-           "wrap_angle"]
+__all__ = ["StateLaw", "LQR", "CollocatedPFL", "NonCollocatedPFL", "EnergySwingUp", "wrap_angle"]
 
 
 def wrap_angle(q):
@@ -28,34 +27,45 @@ def wrap_angle(q):
     return np.mod(np.asarray(q, dtype=float) + np.pi, 2 * np.pi) - np.pi
 
 
-class StateLaw(Law):
+class StateLaw(Controller):
     """Base class of the laws on the measured state ``form.x`` (no internal states).
 
-    Subclasses set :attr:`n_states` and implement :meth:`control`, the input
-    as a function of the state(s), and :meth:`polynomial`.
+    A protocol of its own beside :class:`~smclab.laws.base.Law`: no reference
+    (the recorded ``reference`` of a result is zero), no relative degree, no
+    tracking errors. Subclasses set :attr:`n_states` and implement
+    :meth:`control`, the input as a function of the state(s), and
+    :meth:`polynomial`.
     """
 
     #: Number of plant states the law feeds back.
     n_states = 4
 
     def __init__(self):
-        super().__init__(reference=0.0, strict=True)
-
-    @property
-    def order(self):
-        """The number of plant states fed back (these laws use no canonical form)."""
-        return self.n_states
+        super().__init__(strict=True)
 
     def control(self, x):
-        """The input at state(s) ``x`` of shape ``(n,)`` or ``(n, N)``."""
+        """The input at state(s) `x`.
+
+        Parameters
+        ----------
+        x : ndarray
+            The measured state(s), shape ``(n,)`` or ``(n, N)``.
+
+        Returns
+        -------
+        ndarray
+            The input, one per run.
+        """
         raise NotImplementedError
 
     def check_model(self, normal_form):
         """Raise ValueError if the controller's model has another number of states."""
         n = len(normal_form.model.state_names)
         if n != self.n_states:
-            raise ValueError(f"{self.name} feeds back {self.n_states} states, but "
-                             f"{type(normal_form.model).__name__} has {n}")
+            raise ValueError(
+                f"{self.name} feeds back {self.n_states} states, but "
+                f"{type(normal_form.model).__name__} has {n}"
+            )
 
     def initial_state(self, t, form):
         return {}
@@ -69,16 +79,20 @@ class StateLaw(Law):
             If the form carries no state (built by hand without ``x``).
         """
         if form.x is None:
-            raise TypeError(f"{self.name}: the canonical form carries no measured state "
-                            "(form.x is None); state feedback needs it")
+            raise TypeError(
+                f"{self.name}: the canonical form carries no measured state "
+                "(form.x is None); state feedback needs it"
+            )
         u = self.control(form.x)
         return LawOutput(u, np.zeros(np.shape(u)), {})
 
 
 def _mechanical(owner, model):
     if not callable(getattr(model, "mechanics", None)):
-        raise TypeError(f"{owner}: model = {type(model).__name__} must give the terms of "
-                        "(2.1) with a mechanics(x) method (as InertiaWheelPendulum does)")
+        raise TypeError(
+            f"{owner}: model = {type(model).__name__} must give the terms of "
+            "(2.1) with a mechanics(x) method (as InertiaWheelPendulum does)"
+        )
     return model
 
 
@@ -124,21 +138,30 @@ class LQR(StateLaw):
         super().__init__()
         n = len(model.state_names)
         self.n_states = n
-        self.x_eq = (np.zeros(n) if x_eq is None
-                     else validation.array(self.name, "x_eq", x_eq, length=n, rule="finite"))
-        self.states = (tuple(range(n)) if states is None
-                       else validation.indices(self.name, "states", states))
+        self.x_eq = (
+            np.zeros(n)
+            if x_eq is None
+            else validation.array(self.name, "x_eq", x_eq, length=n, rule="finite")
+        )
+        self.states = (
+            tuple(range(n)) if states is None else validation.indices(self.name, "states", states)
+        )
         self.angles = validation.indices(self.name, "angles", angles) if angles else ()
         for what, idx in (("states", self.states), ("angles", self.angles)):
             if any(i >= n for i in idx):
                 raise ValueError(f"{self.name}: {what} = {idx} must be indices below {n}")
         k = len(self.states)
         Q = np.asarray(Q, dtype=float)
-        Q = np.diag(validation.array(self.name, "Q", Q, length=k, rule="nonnegative")) \
-            if Q.ndim <= 1 else Q
+        Q = (
+            np.diag(validation.array(self.name, "Q", Q, length=k, rule="nonnegative"))
+            if Q.ndim <= 1
+            else Q
+        )
         if Q.shape != (k, k) or not np.allclose(Q, Q.T) or np.linalg.eigvalsh(Q).min() < 0:
-            raise ValueError(f"{self.name}: Q must be a symmetric positive semidefinite "
-                             f"{k} x {k} matrix (or {k} diagonal entries), got shape {Q.shape}")
+            raise ValueError(
+                f"{self.name}: Q must be a symmetric positive semidefinite "
+                f"{k} x {k} matrix (or {k} diagonal entries), got shape {Q.shape}"
+            )
         self.Q, self.R = Q, validation.scalar(self.name, "R", R)
         lin = control.linearize(model.to_nlsys(), self.x_eq, [0.0])
         idx = np.array(self.states)
@@ -275,8 +298,10 @@ class NonCollocatedPFL(_PFL):
         super().__init__(model, kp, kd)
         m12 = self.model.mechanics(np.zeros(4)).m12
         if not np.all(np.abs(m12) > 0):
-            raise ValueError(f"{self.name}: the inertial coupling m12 = {m12} vanishes; "
-                             "q1 cannot be linearised through the actuated coordinate")
+            raise ValueError(
+                f"{self.name}: the inertial coupling m12 = {m12} vanishes; "
+                "q1 cannot be linearised through the actuated coordinate"
+            )
 
     def torque(self, x, v, p=None, ns=np):
         m = self.model.mechanics(x, p, ns)
@@ -318,11 +343,14 @@ class EnergySwingUp(StateLaw):
     def __init__(self, model, k, tau_max, balancer, theta_switch):
         super().__init__()
         if not callable(getattr(model, "pendulum_energy", None)):
-            raise TypeError(f"{self.name}: model = {type(model).__name__} must give "
-                            "pendulum_energy(x)")
+            raise TypeError(
+                f"{self.name}: model = {type(model).__name__} must give pendulum_energy(x)"
+            )
         if not isinstance(balancer, StateLaw):
-            raise TypeError(f"{self.name}: balancer must be a state-feedback law (StateLaw), "
-                            f"got {type(balancer).__name__}")
+            raise TypeError(
+                f"{self.name}: balancer must be a state-feedback law (StateLaw), "
+                f"got {type(balancer).__name__}"
+            )
         self.model, self.balancer = model, balancer
         self.n_states = balancer.n_states
         self.k = validation.scalar(self.name, "k", k)
@@ -343,6 +371,5 @@ class EnergySwingUp(StateLaw):
         return np.abs(wrap_angle(x[0])) < self.theta_switch
 
     def control(self, x):
-        pump = np.clip(self.k * self.model.pendulum_energy(x) * x[1],
-                       -self.tau_max, self.tau_max)
+        pump = np.clip(self.k * self.model.pendulum_energy(x) * x[1], -self.tau_max, self.tau_max)
         return np.where(self.balancing(x), self.balancer.control(x), pump)

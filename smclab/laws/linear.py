@@ -10,7 +10,7 @@ import control
 import numpy as np
 
 from .. import validation
-from .base import Law, LawKernel, LawOutput
+from .base import Law, LawKernel
 
 __all__ = ["chain_of_integrators", "place_gains", "PolePlacement", "pole_placement_control"]
 
@@ -53,18 +53,20 @@ def place_gains(poles, method="place"):
     if poles.ndim != 1 or poles.size == 0:
         raise ValueError(f"place_gains: poles = {poles!r} must be a non-empty 1-D sequence")
     if np.any(poles.real >= 0):
-        raise ValueError(f"place_gains: poles {poles.tolist()} must all have negative "
-                         "real part")
+        raise ValueError(f"place_gains: poles {poles.tolist()} must all have negative real part")
     if not np.allclose(np.sort_complex(poles), np.sort_complex(poles.conj())):
-        raise ValueError(f"place_gains: complex poles {poles.tolist()} must come in "
-                         "conjugate pairs")
+        raise ValueError(
+            f"place_gains: complex poles {poles.tolist()} must come in conjugate pairs"
+        )
     sys = chain_of_integrators(poles.size)
     if method == "place":
         _, counts = np.unique(np.round(poles, 12), return_counts=True)
         if np.any(counts > 1):
-            raise ValueError(f"place_gains: poles {poles.tolist()} repeat a pole; "
-                             "control.place allows each pole once for a single input, "
-                             "use method='acker'")
+            raise ValueError(
+                f"place_gains: poles {poles.tolist()} repeat a pole; "
+                "control.place allows each pole once for a single input, "
+                "use method='acker'"
+            )
         K = control.place(sys.A, sys.B, poles)
     else:
         K = control.acker(sys.A, sys.B, poles)
@@ -114,7 +116,3 @@ class PolePlacement(Law):
 
     def kernel(self):
         return LawKernel(pole_placement_control, (self.k0,), sigma=False)
-
-    def _evaluate(self, e, r_n, state, form):
-        u, = pole_placement_control(self.k0, e, r_n, form.phi, form.gamma)
-        return LawOutput(u, np.zeros(np.shape(e)[1:]), {})

@@ -8,8 +8,12 @@ from .. import validation
 from .base import LawKernel, LawOutput, SurfaceLaw
 from .common import surface
 
-__all__ = ["SuperTwisting", "SmoothSuperTwisting", "super_twisting_control",
-           "smooth_super_twisting_control"]
+__all__ = [
+    "SuperTwisting",
+    "SmoothSuperTwisting",
+    "super_twisting_control",
+    "smooth_super_twisting_control",
+]
 
 
 def _through_gamma(rho1, known, phi, r_n, gamma):
@@ -86,16 +90,8 @@ class SuperTwisting(SurfaceLaw):
     def gains(self):
         return {"c": self.c, "k": self.k}
 
-    def _initial_state(self, e, form):
-        return {"omega": np.zeros(np.shape(e)[1:])}
-
     def kernel(self):
         return LawKernel(super_twisting_control, (self.c, self.k))
-
-    def _evaluate(self, e, r_n, state, form):
-        u, sigma, omega_rate = super_twisting_control(self.c, self.k, state["omega"], e, r_n,
-                                                      form.phi, form.gamma)
-        return LawOutput(u, sigma, {"omega": omega_rate})
 
 
 class SmoothSuperTwisting(SurfaceLaw):
@@ -131,19 +127,17 @@ class SmoothSuperTwisting(SurfaceLaw):
         self.k = validation.array(self.name, "k", k, length=2)
         mu = validation.scalar(self.name, "mu", mu)
         if mu < 2:
-            raise ValueError(f"{self.name}: mu = {mu:g} must be >= 2 (mu = 2 is "
-                             "super-twisting; below it the integral term is unbounded at "
-                             "sigma = 0)")
+            raise ValueError(
+                f"{self.name}: mu = {mu:g} must be >= 2 (mu = 2 is "
+                "super-twisting; below it the integral term is unbounded at "
+                "sigma = 0)"
+            )
         self.mu = mu
         self.integrate_output = bool(integrate_output)
         self.state_names = ("z", "v") if integrate_output else ("z",)
 
     def gains(self):
         return {"c": self.c, "k": self.k, "mu": self.mu}
-
-    def _initial_state(self, e, form):
-        zero = np.zeros(np.shape(e)[1:])
-        return {name: zero for name in self.state_names}
 
     def kernel(self):
         # (3.19) as printed (an extra integrator) is reproduced with numpy only
@@ -153,10 +147,9 @@ class SmoothSuperTwisting(SurfaceLaw):
 
     def _evaluate(self, e, r_n, state, form):
         if not self.integrate_output:
-            u, sigma, z_rate = smooth_super_twisting_control(
-                self.c, self.k, self.mu, state["z"], e, r_n, form.phi, form.gamma)
-            return LawOutput(u, sigma, {"z": z_rate})
-        sigma, known, smooth, z_rate = _smooth_super_twisting_terms(self.c, self.k, self.mu,
-                                                                    state["z"], e)
+            return super()._evaluate(e, r_n, state, form)
+        sigma, known, smooth, z_rate = _smooth_super_twisting_terms(
+            self.c, self.k, self.mu, state["z"], e
+        )
         u = _through_gamma(state["v"], known, form.phi, r_n, form.gamma)
         return LawOutput(u, sigma, {"z": z_rate, "v": smooth})

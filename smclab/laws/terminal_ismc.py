@@ -6,7 +6,7 @@ import numpy as np
 
 from .. import validation
 from .base import LawOutput
-from .ismc import ISMC, ismc_with_nominal
+from .ismc import ISMCVariant, ismc_with_nominal
 
 __all__ = ["TerminalISMC", "homogeneous_exponents"]
 
@@ -28,13 +28,13 @@ def homogeneous_exponents(n, alpha):
     alpha = validation.scalar("homogeneous_exponents", "alpha", alpha)
     if not 0 < alpha < 1:
         raise ValueError(f"homogeneous_exponents: alpha = {alpha:g} must be in (0, 1)")
-    a = [1.0, alpha]                        # alpha_(n+1), alpha_n
+    a = [1.0, alpha]  # alpha_(n+1), alpha_n
     for _ in range(n - 1):
         a.append(a[-1] * a[-2] / (2 * a[-2] - a[-1]))
     return np.array(a[:0:-1])
 
 
-class TerminalISMC(ISMC):
+class TerminalISMC(ISMCVariant):
     r"""ISMC (4.31)-(4.34) with the finite-time nominal input of Bhat and Bernstein.
 
     .. math::
@@ -69,6 +69,7 @@ class TerminalISMC(ISMC):
     def _evaluate(self, e, r_n, state, form):
         a = self.exponents.reshape((-1,) + (1,) * (np.ndim(e) - 1))
         terminal = -self.k0 @ (np.abs(e) ** a * np.sign(e))
-        u, sigma, z_rate = ismc_with_nominal(self.c, self.K, state["z"], e, terminal, r_n,
-                                             form.phi, form.gamma)
+        u, sigma, z_rate = ismc_with_nominal(
+            self.c, self.K, state["z"], e, terminal, r_n, form.phi, form.gamma
+        )
         return LawOutput(u, sigma, {"z": z_rate})

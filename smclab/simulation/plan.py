@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import validation
-from ..laws.base import Law
+from ..laws.base import Controller
 from ..models.base import Model
 from ..normal_form import CanonicalModel
 
@@ -23,7 +23,7 @@ class Plan:
     Attributes
     ----------
     plant : Model
-    law : Law
+    law : Law or StateLaw
     model : CanonicalModel
         The controller's model (the plant unless another was given).
     x0 : ndarray
@@ -35,17 +35,20 @@ class Plan:
     divergence_bound : float
     gamma_min : float or None
         None: ``1e-6 min |gamma|`` at the first sample.
-    disturbance : callable or None
-        ``delta(t)``, returning a number or one value per run.
-    state_disturbance : callable or None
-        ``w(t)``, returning shape ``(n,)`` or ``(n, N)``: added to the plant's
-        state derivatives.
+    disturbance : None, ndarray, Sinusoid or callable
+        The matched disturbance ``delta`` as given: a value (a number or one
+        per run, as a float array), a :class:`~smclab.disturbances.Sinusoid`
+        (data that either backend reads) or any function of t (the numpy
+        backend only).
+    state_disturbance : None, ndarray or callable
+        ``w``, added to the plant's state derivatives: a float array of shape
+        ``(n,)`` or ``(n, N)``, or a function of t returning either.
     sensor : object or None
     progress, raise_on_failure : bool
     """
 
     plant: Model
-    law: Law
+    law: Controller
     model: CanonicalModel
     x0: np.ndarray
     Ts: float
@@ -77,10 +80,38 @@ class Plan:
         return 1 if self.single else self.x0.shape[1]
 
 
-def make_plan(plant, law, x0, t_final, Ts, *, substeps, disturbance, controller_model, sensor,
-              u_max, record_every, t0, divergence_bound, gamma_min, progress,
-              raise_on_failure, state_disturbance=None) -> Plan:
-    """Check the arguments of :func:`smclab.simulate` (see there) and return the :class:`Plan`.
+def make_plan(
+    plant,
+    law,
+    x0,
+    t_final,
+    Ts,
+    *,
+    substeps,
+    disturbance,
+    controller_model,
+    sensor,
+    u_max,
+    record_every,
+    t0,
+    divergence_bound,
+    gamma_min,
+    progress,
+    raise_on_failure,
+    state_disturbance=None,
+) -> Plan:
+    """Check the arguments of :func:`smclab.simulate` and return the :class:`Plan`.
+
+    Parameters
+    ----------
+    plant, law, x0, t_final, Ts, substeps, disturbance, controller_model, sensor, u_max,
+    record_every, t0, divergence_bound, gamma_min, progress, raise_on_failure,
+    state_disturbance
+        As for :func:`smclab.simulate`.
+
+    Returns
+    -------
+    Plan
 
     Raises
     ------
@@ -92,32 +123,47 @@ def make_plan(plant, law, x0, t_final, Ts, *, substeps, disturbance, controller_
     n_steps = _samples(validation.scalar(_OWNER, "t_final", t_final), Ts)
     record_every = validation.count(_OWNER, "record_every", record_every)
     if n_steps % record_every:
-        raise ValueError(f"simulate: record_every = {record_every} must divide the number "
-                         f"of samples t_final/Ts = {n_steps}")
+        raise ValueError(
+            f"simulate: record_every = {record_every} must divide the number "
+            f"of samples t_final/Ts = {n_steps}"
+        )
     x = _initial_state(plant, x0)
     return Plan(
-        plant=plant, law=law, model=model, x0=x, Ts=Ts,
-        t0=validation.scalar(_OWNER, "t0", t0, rule="finite"), n_steps=n_steps,
-        substeps=validation.count(_OWNER, "substeps", substeps), record_every=record_every,
+        plant=plant,
+        law=law,
+        model=model,
+        x0=x,
+        Ts=Ts,
+        t0=validation.scalar(_OWNER, "t0", t0, rule="finite"),
+        n_steps=n_steps,
+        substeps=validation.count(_OWNER, "substeps", substeps),
+        record_every=record_every,
         u_max=None if u_max is None else validation.scalar(_OWNER, "u_max", u_max),
         divergence_bound=validation.scalar(_OWNER, "divergence_bound", divergence_bound),
-        gamma_min=None if gamma_min is None else validation.scalar(
-            _OWNER, "gamma_min", gamma_min, rule="nonnegative"),
+        gamma_min=None
+        if gamma_min is None
+        else validation.scalar(_OWNER, "gamma_min", gamma_min, rule="nonnegative"),
         disturbance=_disturbance(disturbance, x.shape[1:]),
         state_disturbance=_state_disturbance(state_disturbance, x.shape),
         sensor=_sensor(sensor, Ts),
-        progress=bool(progress), raise_on_failure=bool(raise_on_failure))
+        progress=bool(progress),
+        raise_on_failure=bool(raise_on_failure),
+    )
 
 
 def _models(plant, law, controller_model):
     if not isinstance(plant, Model):
         raise TypeError(f"simulate: plant must be an smclab Model, got {type(plant).__name__}")
-    if not isinstance(law, Law):
-        raise TypeError(f"simulate: law must be an smclab Law, got {type(law).__name__}")
+    if not isinstance(law, Controller):
+        raise TypeError(
+            f"simulate: law must be an smclab Law or StateLaw, got {type(law).__name__}"
+        )
     model = plant if controller_model is None else controller_model
     if not isinstance(model, CanonicalModel):
-        raise TypeError(f"simulate: controller_model must be an smclab Model or CascadeModel, "
-                        f"got {type(model).__name__}")
+        raise TypeError(
+            f"simulate: controller_model must be an smclab Model or CascadeModel, "
+            f"got {type(model).__name__}"
+        )
     law.check_model(model.normal_form)
     return model
 
@@ -125,8 +171,10 @@ def _models(plant, law, controller_model):
 def _samples(t_final, Ts):
     n_steps = int(round(t_final / Ts))
     if abs(n_steps * Ts - t_final) > 1e-9 * max(1.0, t_final):
-        raise ValueError(f"simulate: t_final = {t_final:g} s must be a whole number of "
-                         f"sample periods Ts = {Ts:g} s")
+        raise ValueError(
+            f"simulate: t_final = {t_final:g} s must be a whole number of "
+            f"sample periods Ts = {Ts:g} s"
+        )
     return n_steps
 
 
@@ -134,9 +182,11 @@ def _initial_state(plant, x0):
     x = np.array(x0, dtype=float)
     n = plant.n_states
     if x.ndim not in (1, 2) or x.shape[0] != n:
-        raise ValueError(f"simulate: x0 must have shape ({n},) or ({n}, N) for "
-                         f"{type(plant).__name__} with states {plant.state_names}, "
-                         f"got shape {x.shape}")
+        raise ValueError(
+            f"simulate: x0 must have shape ({n},) or ({n}, N) for "
+            f"{type(plant).__name__} with states {plant.state_names}, "
+            f"got shape {x.shape}"
+        )
     if not np.all(np.isfinite(x)):
         raise ValueError(f"simulate: x0 = {x0!r} must be finite")
     batch = plant.params.batch_size
@@ -144,44 +194,62 @@ def _initial_state(plant, x0):
         if x.ndim == 1:
             x = np.repeat(x[:, None], batch, axis=1)
         elif x.shape[1] != batch:
-            raise ValueError(f"simulate: the plant's parameters are batched over {batch} "
-                             f"runs but x0 has {x.shape[1]}")
+            raise ValueError(
+                f"simulate: the plant's parameters are batched over {batch} "
+                f"runs but x0 has {x.shape[1]}"
+            )
     for c, bad, value in plant.domain_violations(x):
         i = int(np.argmax(np.atleast_1d(bad)))
-        raise ValueError(f"simulate: x0 is outside the model's domain: "
-                         f"{c.message(np.asarray(value).reshape(-1)[i])}")
+        raise ValueError(
+            f"simulate: x0 is outside the model's domain: "
+            f"{c.message(np.asarray(value).reshape(-1)[i])}"
+        )
     return x
 
 
 def _disturbance(d, runs_shape):
-    return _time_function(d, "the disturbance", ((), runs_shape),
-                          f"a number or have shape {runs_shape} (one value per run)")
+    return _time_function(
+        d,
+        "the disturbance",
+        ((), runs_shape),
+        f"a number or have shape {runs_shape} (one value per run)",
+    )
 
 
 def _state_disturbance(w, x_shape):
-    return _time_function(w, "state_disturbance", ((x_shape[0],), x_shape),
-                          f"finite, of shape ({x_shape[0]},) (the same for every run) or "
-                          f"{x_shape} (one column per run)", finite=True)
+    return _time_function(
+        w,
+        "state_disturbance",
+        ((x_shape[0],), x_shape),
+        f"finite, of shape ({x_shape[0]},) (the same for every run) or "
+        f"{x_shape} (one column per run)",
+        finite=True,
+    )
 
 
 def _time_function(value, name, shapes, rule, finite=False):
-    """``value`` as a function of t (a constant becomes one), probed at t = 0 against `shapes`."""
+    """``value`` (a constant as a float array, a function of t as it is), its value at t = 0
+    checked against `shapes`."""
     if value is None:
         return None
-    fn = value if callable(value) else (lambda t, v=np.asarray(value, dtype=float): v)
-    probe = np.asarray(fn(0.0), dtype=float)
+    value = value if callable(value) else np.asarray(value, dtype=float)
+    probe = np.asarray(value(0.0) if callable(value) else value, dtype=float)
     if probe.shape not in shapes or (finite and not np.all(np.isfinite(probe))):
         raise ValueError(f"simulate: {name} must be {rule}, got shape {probe.shape}")
-    return fn
+    return value
 
 
 def _sensor(sensor, Ts):
     if sensor is None:
         return None
-    if not (callable(getattr(sensor, "initial_state", None))
-            and callable(getattr(sensor, "measure", None))):
-        raise TypeError(f"simulate: sensor must have initial_state(t, x) and "
-                        f"measure(t, state, x) (see smclab.sensors), got {type(sensor).__name__}")
+    if not (
+        callable(getattr(sensor, "initial_state", None))
+        and callable(getattr(sensor, "measure", None))
+    ):
+        raise TypeError(
+            f"simulate: sensor must have initial_state(t, x) and "
+            f"measure(t, state, x) (see smclab.sensors), got {type(sensor).__name__}"
+        )
     check = getattr(sensor, "check_period", None)
     if callable(check):
         try:

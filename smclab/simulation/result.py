@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["RunStatus", "SimulationError", "SimulationResult", "record_every_of"]
+__all__ = [
+    "RunStatus",
+    "SimulationError",
+    "SimulationResult",
+    "DecimatedSignal",
+    "record_every_of",
+    "STOP_CODES",
+    "singular_reason",
+    "diverged_reason",
+    "make_result",
+]
+
+#: The :attr:`RunStatus.code` of each way a run can end; both backends number them so.
+STOP_CODES = ("ok", "diverged", "left domain", "singular")
 
 
 class SimulationError(RuntimeError):
@@ -39,35 +51,49 @@ class RunStatus:
         return "ok" if self.ok else f"{self.code} at t = {self.t:.4f} s: {self.reason}"
 
 
-# Arrays recorded at every m-th sample only, m > 1: id -> (weak reference, m). A
-# registry rather than an attribute, so that the arrays stay plain ndarrays.
-_DECIMATED = {}
+class DecimatedSignal(np.ndarray):
+    """A signal recorded at every m-th sample only (``record_every = m > 1``).
 
+    The input of a decimated :class:`SimulationResult` is one: it carries
+    its :attr:`record_every`, and so do its views (a run, a slice), so that
+    :mod:`smclab.metrics` can refuse it where every sample is needed.
+    Anything computed from it (arithmetic, reductions) is a plain ndarray.
 
-def _mark_decimated(array, record_every):
-    """Register `array` and the array owning its memory (numpy gives views of views that one
-    as their base)."""
-    for a in {id(array): array, id(array.base): array.base}.values():
-        if isinstance(a, np.ndarray):
-            key = id(a)
-            _DECIMATED[key] = (weakref.ref(a, lambda _, key=key: _DECIMATED.pop(key, None)),
-                               record_every)
+    Attributes
+    ----------
+    record_every : int
+        Every how many samples it was recorded.
+    """
+
+    record_every = 1
+
+    def __array_finalize__(self, obj):
+        self.record_every = getattr(obj, "record_every", 1)
+
+    def __array_wrap__(self, array, context=None, return_scalar=False):
+        out = np.asarray(array).view(np.ndarray)
+        return out[()] if return_scalar else out
+
+    def __repr__(self):
+        return repr(self.view(np.ndarray))
 
 
 def record_every_of(array) -> int:
-    """Every how many samples `array` (or the array it is a view of) was recorded.
+    """Every how many samples `array` was recorded.
 
-    1 for anything that is not a signal of a :class:`SimulationResult` whose
-    ``record_every > 1``; :mod:`smclab.metrics` uses it to refuse what needs
-    every sample.
+    Parameters
+    ----------
+    array : array_like
+        A signal, e.g. the ``u`` of a :class:`SimulationResult` or a view of it.
+
+    Returns
+    -------
+    int
+        The ``record_every`` of a decimated result's input (or a view of it),
+        1 for anything else; :mod:`smclab.metrics` uses it to refuse what
+        needs every sample.
     """
-    a = array
-    while isinstance(a, np.ndarray):
-        entry = _DECIMATED.get(id(a))
-        if entry is not None and entry[0]() is a:
-            return entry[1]
-        a = a.base
-    return 1
+    return int(getattr(array, "record_every", 1))
 
 
 @dataclass
@@ -140,8 +166,9 @@ class SimulationResult:
     controller_model: object = field(default=None, repr=False)
 
     def __post_init__(self):
-        if self.record_every > 1:
-            _mark_decimated(self.u, self.record_every)
+        if self.record_every > 1 and record_every_of(self.u) != self.record_every:
+            self.u = np.asarray(self.u).view(DecimatedSignal)
+            self.u.record_every = self.record_every
 
     @property
     def xi(self):
@@ -192,20 +219,61 @@ class SimulationResult:
         """The plant output (e.g. the ball position)."""
         return self.plant.output(self.x, self.plant.params)
 
+    def single(self, owner, label=None):
+        """This result, if it is one run; else a ValueError saying how to pick one.
+
+        Parameters
+        ----------
+        owner : str
+            The function that needs one run (named in the message).
+        label : str, optional
+            The result's name among several (named in the message).
+
+        Returns
+        -------
+        SimulationResult
+            ``self``.
+
+        Raises
+        ------
+        ValueError
+            For a batch result.
+        """
+        if self.n_runs is not None:
+            what = "the result" if label is None else repr(label)
+            raise ValueError(
+                f"{owner}: {what} is a batch of {self.n_runs} runs; pass one run, res.run(i)"
+            )
+        return self
+
     def run(self, i):
         """Run ``i`` of a batch as a single-run result."""
         if self.n_runs is None:
             raise IndexError("run(i) needs a batch result; this is a single run")
+
         def pick(a):
             return None if a is None else a[i]
+
         return SimulationResult(
-            t=self.t, x=self.x[:, i], u=self.u[i], sigma=self.sigma[i],
+            t=self.t,
+            x=self.x[:, i],
+            u=self.u[i],
+            sigma=self.sigma[i],
             measured_xi=None if self.measured_xi is None else self.measured_xi[:, i],
-            controller_model=None if self.controller_model is None else self.controller_model.take([i]),
-            reference=self.reference, disturbance=pick(self.disturbance),
-            law_states={k: v[i] for k, v in self.law_states.items()}, status=self.status[i],
-            plant=self.plant, law=self.law, Ts=self.Ts, record_every=self.record_every,
-            u_energy=pick(self.u_energy), u_variation=pick(self.u_variation))
+            controller_model=None
+            if self.controller_model is None
+            else self.controller_model.take([i]),
+            reference=self.reference,
+            disturbance=pick(self.disturbance),
+            law_states={k: v[i] for k, v in self.law_states.items()},
+            status=self.status[i],
+            plant=self.plant,
+            law=self.law,
+            Ts=self.Ts,
+            record_every=self.record_every,
+            u_energy=pick(self.u_energy),
+            u_variation=pick(self.u_variation),
+        )
 
     def summary(self) -> str:
         """One line per run that did not finish, or 'all N runs finished'."""
@@ -237,18 +305,119 @@ class SimulationResult:
         inputs = self.u[None]
         multi = self.n_runs is not None
         return control.TimeResponseData(
-            self.t, outputs, states=self.x, inputs=inputs,
+            self.t,
+            outputs,
+            states=self.x,
+            inputs=inputs,
             output_labels=[self.plant.output_name, "sigma"],
             state_labels=list(self.plant.state_names),
-            input_labels=[self.plant.input_name], multi_trace=multi,
+            input_labels=[self.plant.input_name],
+            multi_trace=multi,
             sysname=f"{type(self.plant).__name__} + {self.law.name}",
-            success=bool(np.all(self.ok)), message=self.summary())
+            success=bool(np.all(self.ok)),
+            message=self.summary(),
+        )
 
     def __repr__(self):
         runs = "1 run" if self.n_runs is None else f"{self.n_runs} runs"
-        return (f"<SimulationResult {type(self.plant).__name__} + {self.law.name}, {runs}, "
-                f"t = {self.t[0]:g}..{self.t[-1]:g} s, Ts = {self.Ts:g} s: "
-                f"{self.summary()}>")
+        return (
+            f"<SimulationResult {type(self.plant).__name__} + {self.law.name}, {runs}, "
+            f"t = {self.t[0]:g}..{self.t[-1]:g} s, Ts = {self.Ts:g} s: "
+            f"{self.summary()}>"
+        )
+
+
+def singular_reason(gamma, u):
+    """Why a run stopped at a singular canonical form.
+
+    Parameters
+    ----------
+    gamma, u : float
+        The run's ``gamma`` and input at the sample where it stopped.
+
+    Returns
+    -------
+    str
+    """
+    return f"the controller's canonical form is singular (gamma = {gamma:.3g}, u = {u:.3g})"
+
+
+def diverged_reason(plant, x, bound):
+    """Why a run whose state left ``|x| < bound`` stopped.
+
+    Parameters
+    ----------
+    plant : Model
+        The plant (for its state names).
+    x : ndarray, shape (n,)
+        The run's state where it stopped.
+    bound : float
+        The divergence bound.
+
+    Returns
+    -------
+    str
+    """
+    j = int(np.argmax(~(np.abs(x) < bound)))
+    return f"state {plant.state_names[j]} = {x[j]:.4g} (|x| must stay below {bound:g})"
+
+
+def make_result(
+    plan,
+    t,
+    x,
+    u,
+    sigma,
+    law_states,
+    status,
+    *,
+    measured_xi=None,
+    disturbance=None,
+    u_energy=None,
+    u_variation=None,
+):
+    """The :class:`SimulationResult` of `plan` from the recorded arrays (either backend's).
+
+    Parameters
+    ----------
+    plan : Plan
+        What was simulated.
+    t : ndarray
+        The recorded sample times.
+    x, u, sigma : ndarray
+        The recorded signals, shaped as :class:`SimulationResult` says.
+    law_states : dict of str -> ndarray
+        The law's internal states at the recorded samples.
+    status : RunStatus or list of RunStatus
+        One per run.
+    measured_xi, disturbance, u_energy, u_variation : ndarray, optional
+        See :class:`SimulationResult`.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    # a law on the measured state has no reference: it regulates, r_d = 0
+    ref = getattr(plan.law, "reference", None)
+    reference = np.zeros(t.size) + (0.0 if ref is None else np.asarray(ref(t), dtype=float))
+    return SimulationResult(
+        t=t,
+        x=x,
+        u=u,
+        sigma=sigma,
+        measured_xi=measured_xi,
+        controller_model=plan.model,
+        reference=reference,
+        disturbance=disturbance,
+        law_states=law_states,
+        status=status,
+        plant=plan.plant,
+        law=plan.law,
+        Ts=plan.Ts,
+        record_every=plan.record_every,
+        u_energy=u_energy,
+        u_variation=u_variation,
+    )
 
 
 def _xi_of(model, x):
