@@ -63,10 +63,13 @@ def ulp_ensemble(x0, n: int = 7):
 def agreed(values: Sequence[float], fmt: str | Callable[[float], str]) -> str:
     """`values` as `fmt` prints them if that text holds, else their median after ``≈``.
 
-    The text holds if every value prints it and so does every number within the
-    values' spread (at least a relative 1e-9) of the smallest and the largest: a
-    figure whose ensemble sits next to a rounding boundary, or on one, would print
-    otherwise on another CPU, and is marked too.
+    The text holds if every value prints it and so does every number within three
+    times the values' spread (at least a relative 1e-9) of the smallest and the
+    largest. Another CPU gives another ensemble, with a spread of the same order: a
+    figure whose ensemble lies next to a rounding boundary, or on one, could print
+    otherwise there, and one whose spread is a sizeable part of the last digit
+    (from a seventh of it on) is marked whatever its value, so that the mark does
+    not come and go with the CPU.
 
     Parameters
     ----------
@@ -88,7 +91,7 @@ def agreed(values: Sequence[float], fmt: str | Callable[[float], str]) -> str:
     texts = {show(v) for v in values}
     lo, hi = float(np.min(values)), float(np.max(values))
     if np.isfinite(lo) and np.isfinite(hi):
-        margin = max(hi - lo, 1e-9 * max(abs(lo), abs(hi)))
+        margin = max(3.0 * (hi - lo), 1e-9 * max(abs(lo), abs(hi)))
         texts |= {show(lo - margin), show(hi + margin)}
     if len(texts) == 1:
         return texts.pop()
