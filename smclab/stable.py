@@ -53,7 +53,9 @@ def ulp_ensemble(x0, n: int = 7):
     """
     x0 = np.asarray(x0, dtype=float)
     if x0.ndim != 1:
-        raise ValueError(f"ulp_ensemble: x0 must be one state of shape (n_states,), got shape {x0.shape}")
+        raise ValueError(
+            f"ulp_ensemble: x0 must be one state of shape (n_states,), got shape {x0.shape}"
+        )
     if not (isinstance(n, (int, np.integer)) and n >= 1 and n % 2 == 1):
         raise ValueError(f"ulp_ensemble: n = {n!r} must be a positive odd integer")
     k = np.arange(n) - n // 2
@@ -99,7 +101,7 @@ def agreed(values: Sequence[float], fmt: str | Callable[[float], str]) -> str:
 
 
 def agreed_row(runs, columns) -> str:
-    """One table row: each column's figure over an ensemble's runs, by :func:`agreed`, right-aligned.
+    """One table row: each column's figure over an ensemble's runs by :func:`agreed`, aligned.
 
     Parameters
     ----------
@@ -140,9 +142,12 @@ def median_figures(runs: Sequence[Mapping]) -> dict:
     if not runs:
         raise ValueError("median_figures: runs is empty")
     first = runs[0]
-    return {key: float(np.median([run[key] for run in runs]))
-            if isinstance(value, (int, float, np.number)) and not isinstance(value, bool) else value
-            for key, value in first.items()}
+    return {
+        key: float(np.median([run[key] for run in runs]))
+        if isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
+        else value
+        for key, value in first.items()
+    }
 
 
 def bound(value: float, limit: float, fmt: str = "{:.1e}") -> str:
