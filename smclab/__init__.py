@@ -42,7 +42,7 @@ _EXPORTS = {
 #: Submodules reachable as attributes of the package (``smclab.metrics``, ...).
 _SUBMODULES = ("animation", "compiled", "data", "disturbances", "explorer", "gains", "laws",
                "metrics", "models", "normal_form", "params", "phase", "plots", "reference",
-               "report", "sensors", "simulation", "validation")
+               "report", "sensors", "simulation", "sweep", "validation")
 
 __all__ = [
     "BallBeam", "Pendulum", "InertiaWheelPendulum", "Integrator", "Model",

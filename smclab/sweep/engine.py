@@ -1,0 +1,353 @@
+"""Dask runs the chunks: an embedded local cluster by default, any cluster if given.
+
+:func:`sweep` checks its arguments into a :class:`~smclab.sweep.spec.SweepSpec`,
+opens the store (if any) to see which chunks are done, hands the missing ones
+to Dask as tasks (each one :func:`~smclab.sweep.chunk.run_chunk`), writes each
+result to the store as it arrives, and returns the whole sweep as an
+:class:`xarray.Dataset`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import uuid
+
+import numpy as np
+
+from .chunk import METRICS, STATUS_CODES, run_chunk
+from .spec import make_spec
+from .store import SweepStore
+
+__all__ = ["sweep", "local_cluster", "SCHEDULERS", "local_workers"]
+
+#: Where the chunks run when no client is given: "distributed" (an embedded
+#: dask.distributed LocalCluster, the default), "processes" (dask's local
+#: multiprocessing scheduler), "threads", "synchronous" (in this process, one
+#: chunk after the other).
+SCHEDULERS = ("distributed", "processes", "threads", "synchronous")
+DEFAULT_SCHEDULER = "distributed"
+
+
+def local_workers() -> int:
+    """The cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:              # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def local_cluster(n_workers=None, dashboard=False):
+    """A :class:`distributed.LocalCluster` that listens on the loopback interface only.
+
+    One single-threaded worker process per core. The scheduler, the workers and
+    their nannies bind 127.0.0.1; the dashboard is off, or on a free loopback
+    port with ``dashboard=True`` (distributed's own default, ``:8787``, binds
+    every interface).
+
+    Parameters
+    ----------
+    n_workers : int, optional
+        Default: :func:`local_workers`.
+    dashboard : bool, default False
+
+    Returns
+    -------
+    distributed.LocalCluster
+    """
+    from distributed import LocalCluster
+
+    # The scheduler always serves HTTP (health checks; the dashboard too if bokeh is
+    # installed and dashboard=True): on a free loopback port, not distributed's :8787.
+    return LocalCluster(n_workers=n_workers or local_workers(), threads_per_worker=1,
+                        processes=True, host="127.0.0.1", scheduler_port=0,
+                        dashboard_address="127.0.0.1:0",
+                        scheduler_kwargs={"dashboard": bool(dashboard)},
+                        silence_logs=logging.ERROR, worker_dashboard_address=None)
+
+
+def sweep(plant, law, grid=None, draws=None, n_draws=None, seed=None, *, x0, t_final,
+          Ts=1e-3, substeps=1, u_max=None, disturbance=None, sensor=None,
+          controller_model=None, gamma_min=None, divergence_bound=1e6, backend="auto",
+          window=None, store=None, client=None, scheduler=None, n_workers=None,
+          chunk_size=None, progress=True, dashboard=False):
+    """Simulate a closed loop over a grid of gains and parameters crossed with random draws.
+
+    Each run is one :func:`smclab.simulate` of `plant` under `law` from `x0`,
+    with the values of its grid point and its draw; what is kept of it is its
+    metrics, not its trajectory. The runs are cut into chunks (consecutive runs,
+    each chunk as few batched ``simulate`` calls as the grid allows) that Dask
+    runs as tasks, here on every core or on a cluster.
+
+    Parameters
+    ----------
+    plant : Model
+        The nominal plant. Its parameters may be swept (``grid``/``draws``
+        names such as ``"m"``); each run's plant is then the perturbed one.
+    law : Law
+        The template law; its gains may be swept by the law's own names
+        (``"K"``, ``"c1"``, ``"k3"``, ...). Each grid point's law is built with
+        the law's own constructor, so it checks its gains as usual: a point it
+        refuses (not Hurwitz, ``p >= q``, ...) is recorded with status
+        ``"invalid"`` and the constructor's message as its reason.
+    grid : dict of str -> sequence of float, optional
+        The grid's axes, by name (see :mod:`smclab.sweep.spec` for every name:
+        law gains, plant parameters, ``x0.<state>``, ``Ts``, ``u_max``,
+        ``disturbance``, ``disturbance.amplitude`` ..., ``sensor.resolution`` ...).
+        An unknown name is a ValueError listing the valid ones.
+    draws : dict of str -> (distribution, a, b), optional
+        Random draws, crossed with the grid: ``("uniform", low, high)``,
+        ``("normal", mean, std)``, ``("loguniform", low, high)``. Draw ``i`` is
+        the same at every grid point (common random numbers, so grid points are
+        compared on the same plants) and depends only on `seed` and ``i``.
+    n_draws : int, optional
+        Number of draws (needed with `draws`; default 1 without).
+    seed : int or sequence of int, optional
+        Seed of :class:`numpy.random.SeedSequence`; needed with `draws`.
+    x0 : array_like, shape (n,)
+        Initial state (its components may be swept as ``x0.<state>``).
+    t_final, Ts, substeps, u_max, disturbance, divergence_bound
+        As :func:`smclab.simulate`. `disturbance` a number, a
+        :class:`smclab.disturbances.Sinusoid` (its fields may be swept), or for
+        ``backend="numpy"`` any function of ``t``.
+    sensor : Sensor or dict, optional
+        A sensor of :mod:`smclab.sensors` for every run, or the keyword
+        arguments of :func:`smclab.sensors.rig_sensor` (without ``Ts``, which
+        the sweep passes) so that its steps can be swept.
+    controller_model : Model or "plant", optional
+        The model the controller uses. Default: the nominal `plant` (a
+        robustness study: perturbed plants, controller designed on the nominal
+        one). ``"plant"``: each run's own (perturbed) plant.
+    gamma_min : float, optional
+        As :func:`smclab.simulate`; default ``1e-6 |gamma|`` of the controller's
+        model at `x0`, one threshold for every run (simulate's own default
+        depends on the batch, a sweep's results must not).
+    backend : {"auto", "numba", "numpy"}, default "auto"
+        ``"auto"``: the compiled loop where it supports the law, the disturbance
+        and the controller's model (see :func:`smclab.simulate`), numpy otherwise.
+    window : float, optional
+        Steady-state window (s) of the steady-state error, the chattering index
+        and max ``|sigma|``; default the last 10 % of the run.
+    store : str or path-like, optional
+        A zarr folder. Each finished chunk is written to it at once; called
+        again with the same arguments, the sweep computes only the chunks that
+        are not there and returns the same Dataset. A store of another sweep is
+        refused (:class:`~smclab.sweep.store.StoreMismatch`) naming what differs.
+    client : distributed.Client or str, optional
+        Run on this Dask cluster (or the scheduler at this address, e.g.
+        ``"tcp://10.0.0.5:8786"``); the sweep is unchanged. Default: an
+        embedded cluster (see `scheduler`), closed when the sweep ends or fails.
+    scheduler : {"distributed", "processes", "threads", "synchronous"}, optional
+        Without `client`: the embedded ``distributed.LocalCluster`` (default,
+        loopback only, see :func:`local_cluster`), dask's local multiprocessing
+        or threaded scheduler, or one chunk after the other in this process.
+    n_workers : int, optional
+        Worker processes of the embedded scheduler; default every core.
+    chunk_size : int, optional
+        Runs per chunk; default about 64 chunks of at most 1000 runs (and about
+        64 MB of trajectories each). The results do not depend on it, but a
+        store remembers it.
+    progress : bool, default True
+        A progress bar (tqdm: a widget in a notebook, text in a terminal).
+    dashboard : bool, default False
+        Give the embedded cluster a dashboard, on a loopback port.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions: the grid's axes (coordinates: their values) and ``draw``.
+        Variables: ``settling_time``, ``overshoot``, ``steady_state_error``,
+        ``energy`` (J), ``chattering_index``, ``max_abs_u``, ``max_abs_sigma``
+        (steady state), ``t_stop`` (float, NaN where not applicable),
+        ``status`` (``"ok"``, ``"diverged"``, ``"left domain"``, ``"singular"``,
+        ``"invalid"``), ``reason`` (str, empty for ``"ok"``) and each drawn
+        knob (over ``draw``). ``attrs`` hold the sweep's description.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For bad arguments, naming the argument, its value and the rule.
+
+    Examples
+    --------
+    >>> import smclab
+    >>> from smclab.gains import gain_set
+    >>> law = gain_set("5.1", "FOSMC", "simulation").make_law(reference=0.22)
+    >>> ds = smclab.sweep(smclab.BallBeam(), law, grid={"K": [20.0, 50.0]},
+    ...                   draws={"m": ("uniform", 0.03, 0.05)}, n_draws=2, seed=1,
+    ...                   x0=[0.4, 0, 0, 0], t_final=0.5, scheduler="synchronous",
+    ...                   progress=False)
+    >>> dict(ds.sizes)
+    {'K': 2, 'draw': 2}
+    >>> sorted(set(ds.status.values.ravel().tolist()))
+    ['ok']
+    """
+    spec = make_spec(plant, law, grid=grid, draws=draws, n_draws=n_draws, seed=seed, x0=x0,
+                     t_final=t_final, Ts=Ts, substeps=substeps, u_max=u_max,
+                     disturbance=disturbance, sensor=sensor, controller_model=controller_model,
+                     gamma_min=gamma_min, divergence_bound=divergence_bound, backend=backend,
+                     window=window, chunk_size=chunk_size)
+    if scheduler is not None and client is not None:
+        raise ValueError("sweep: give client= (a cluster) or scheduler= (a local one), not both")
+    scheduler = DEFAULT_SCHEDULER if scheduler is None else scheduler
+    if scheduler not in SCHEDULERS:
+        raise ValueError(f"sweep: scheduler = {scheduler!r} is not one of {list(SCHEDULERS)}")
+    sink = SweepStore(store, spec) if store is not None else _Memory(spec)
+    todo = [i for i, done in enumerate(sink.done()) if not done]
+    if todo:
+        with _progress_bar(progress, spec.n_chunks, spec.n_chunks - len(todo)) as bar:
+            _execute(spec, todo, sink, bar, client, scheduler, n_workers, dashboard)
+    return to_dataset(spec, sink.read())
+
+
+# -- executing the chunks ---------------------------------------------------------------
+def _execute(spec, todo, sink, bar, client, scheduler, n_workers, dashboard):
+    def finished(i, result):
+        sink.write(i, result)
+        bar.update(1)
+
+    if client is not None:
+        with _client(client) as c:
+            return _on_client(c, spec, todo, finished)
+    if scheduler == "distributed":
+        from distributed import Client
+        with local_cluster(n_workers, dashboard) as cluster, Client(cluster) as c:
+            return _on_client(c, spec, todo, finished)
+    if scheduler == "synchronous":
+        for i in todo:
+            finished(i, run_chunk(spec, *spec.chunk(i)))
+        return None
+    return _on_local_scheduler(spec, todo, finished, scheduler, n_workers)
+
+
+@contextlib.contextmanager
+def _client(client):
+    """A given Client as it is, or one we connect (and close) to a scheduler address."""
+    if isinstance(client, str):
+        from distributed import Client
+        with Client(client) as c:
+            yield c
+        return
+    if not hasattr(client, "submit") or not hasattr(client, "scatter"):
+        raise TypeError(f"sweep: client must be a distributed.Client or a scheduler address, "
+                        f"got {type(client).__name__}")
+    yield client
+
+
+def _on_client(client, spec, todo, finished):
+    """Submit the chunks in `todo` to a distributed client; store each as it finishes."""
+    from distributed import as_completed
+
+    token = uuid.uuid4().hex[:12]
+    [spec_future] = client.scatter([spec], broadcast=True, hash=False)
+    futures = {}
+    for i in todo:
+        fut = client.submit(run_chunk, spec_future, *spec.chunk(i), pure=False,
+                            key=f"smclab-sweep-{token}-{i}")
+        futures[fut.key] = (i, fut)
+    try:
+        for fut in as_completed([f for _, f in futures.values()]):
+            i = futures[fut.key][0]
+            finished(i, fut.result())        # raises the task's error, if it failed
+            fut.release()
+    finally:
+        client.cancel([f for _, f in futures.values()])
+        spec_future.release()
+
+
+def _on_local_scheduler(spec, todo, finished, scheduler, n_workers):
+    """The chunks on dask's local multiprocessing or threaded scheduler."""
+    import dask
+    from dask.callbacks import Callback
+
+    keys = {f"chunk-{i}": i for i in todo}
+    graph = {"spec": spec}
+    graph.update({k: (run_chunk, "spec", *spec.chunk(i)) for k, i in keys.items()})
+
+    class Writer(Callback):
+        def _posttask(self, key, result, dsk, state, worker_id):
+            if key in keys:
+                finished(keys[key], result)
+                state["cache"][key] = None     # written: not kept in memory
+
+    get = dask.multiprocessing.get if scheduler == "processes" else dask.threaded.get
+    with Writer():
+        get(graph, list(keys), num_workers=n_workers or local_workers())
+
+
+# -- in memory (no store) ---------------------------------------------------------------
+class _Memory:
+    """The results of a sweep without a store (same interface as SweepStore)."""
+
+    def __init__(self, spec):
+        n = spec.n_runs
+        self.spec = spec
+        self.arrays = {name: np.full(n, np.nan) for name in METRICS}
+        self.arrays["status"] = np.full(n, -1, dtype=np.int8)
+        self.arrays["reason"] = np.full(n, "", dtype=object)
+        self._done = np.zeros(spec.n_chunks, dtype=bool)
+
+    def done(self):
+        return self._done
+
+    def write(self, i, result):
+        a, b = self.spec.chunk(i)
+        for name, values in result.items():
+            self.arrays[name][a:b] = values
+        self._done[i] = True
+
+    def read(self):
+        out = dict(self.arrays)
+        out["reason"] = out["reason"].astype(str)
+        return out
+
+
+# -- the Dataset ------------------------------------------------------------------------
+def to_dataset(spec, flat):
+    """The results over the runs (computed order) as the sweep's :class:`xarray.Dataset`."""
+    import xarray as xr
+
+    layout = spec.layout
+    coords = {name: values for name, values in spec.grid.items()}
+    coords["draw"] = np.arange(spec.n_draws)
+    data = {}
+    for name, text in METRICS.items():
+        data[name] = (layout.dims, layout.to_dataset_order(flat[name]), {"long_name": text})
+    codes = np.asarray(flat["status"])
+    if np.any(codes < 0):
+        raise RuntimeError("sweep: some runs have no result (a chunk is missing)")
+    status = np.asarray(STATUS_CODES, dtype=object)[codes].astype(str)
+    data["status"] = (layout.dims, layout.to_dataset_order(status),
+                      {"long_name": "how the run ended", "codes": list(STATUS_CODES)})
+    data["reason"] = (layout.dims, layout.to_dataset_order(np.asarray(flat["reason"], dtype=str)),
+                      {"long_name": "why the run stopped or the point is invalid"})
+    for j, d in enumerate(spec.draws):
+        data[d.knob.name] = (("draw",), spec.drawn[:, j],
+                             {"long_name": f"drawn {d.knob.kind} value, {d.distribution}"
+                                           f"({d.a:g}, {d.b:g})"})
+    import json
+    # what the results depend on: the description less the chunk size, which they do not
+    what = {k: v for k, v in spec.description.items() if k != "chunk_size"}
+    attrs = {"sweep": json.dumps(what), "n_runs": spec.n_runs,
+             "plant": type(spec.plant).__name__, "law": spec.law.name,
+             "backend": spec.backend}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+class _NoBar:
+    def update(self, n):
+        pass
+
+
+@contextlib.contextmanager
+def _progress_bar(progress, total, initial):
+    if not progress:
+        yield _NoBar()
+        return
+    from tqdm.auto import tqdm
+    bar = tqdm(total=total, initial=initial, desc="sweep", unit="chunk")
+    try:
+        yield bar
+    finally:
+        bar.close()
