@@ -264,3 +264,16 @@ def test_smclab_sweep_is_callable_whatever_was_imported(reference):
     import smclab.sweep.spec  # noqa: F401  (binds smclab.sweep to the package)
     assert callable(smclab.sweep)
     assert small(scheduler="synchronous").identical(reference)
+
+
+def test_trajectories_of_selected_points_are_the_runs_measured(reference):
+    args = dict(grid={"K": [20.0, 50.0], "c3": [20.0, 24.0]},
+                draws={"m": ("uniform", 0.03, 0.05)}, n_draws=3, seed=7, x0=X0, t_final=1.0)
+    [res] = smclab.sweep.trajectories(smclab.BallBeam(), fosmc(),
+                                      [{"K": 50.0, "c3": 20.0, "draw": 2}], **args)
+    assert res.status.ok and res.n_runs is None
+    np.testing.assert_allclose(float(reference.sel(K=50.0, c3=20.0, draw=2).energy),
+                               metrics.energy(res.t, res.u), rtol=1e-12)
+    assert np.ravel(res.plant.params.m).tolist() == [float(reference.m[2])]
+    with pytest.raises(ValueError, match="not a value"):
+        smclab.sweep.trajectories(smclab.BallBeam(), fosmc(), [{"K": 30.0, "c3": 20.0}], **args)

@@ -25,11 +25,11 @@ and a subpackage of one name cannot both be the attribute: importing
 import sys
 import types
 
-from .engine import local_cluster, sweep
+from .engine import local_cluster, sweep, trajectories
 from .spec import law_knobs
 from .store import StoreMismatch
 
-__all__ = ["sweep", "local_cluster", "law_knobs", "StoreMismatch"]
+__all__ = ["sweep", "trajectories", "local_cluster", "law_knobs", "StoreMismatch"]
 
 
 class _CallableModule(types.ModuleType):

@@ -151,18 +151,24 @@ def measure_into(res, window, out):
     t = res.t
     target = float(res.reference[-1])
     win = 0.1 * (t[-1] - t[0]) if window is None else float(window)
-    y_all = res.y
-    # One run at a time: numpy's reductions over a batch may round differently with the
-    # batch's size, and a run's metrics must not depend on which runs share its chunk.
-    for i in np.flatnonzero(ok):
-        y, u, sigma = y_all[i], res.u[i], res.sigma[i]
-        out["settling_time"][i] = metrics.settling_time(t, y, target)
-        out["overshoot"][i] = metrics.overshoot(t, y, target)
-        out["steady_state_error"][i] = metrics.steady_state_error(t, y, target, win)
-        out["energy"][i] = metrics.energy(t, u)
-        out["chattering_index"][i] = metrics.chattering_index(t, u, window=win)
-        out["max_abs_u"][i] = np.max(np.abs(u))
-        out["max_abs_sigma"][i] = metrics.sigma_accuracy(t, sigma, win)
+    if not ok.any():
+        return
+    if ok.all():                           # views, no copies
+        y, u, sigma = res.y, res.u, res.sigma
+    else:
+        y, u, sigma = res.y[ok], res.u[ok], res.sigma[ok]
+    # Maxima and first crossings do not depend on the order of the operations: all runs
+    # at once. Sums do: numpy may reduce a batch in another order than one run (seen for
+    # the windowed mean and variation), and a run's metrics must not depend on which runs
+    # share its chunk, so those are measured one run at a time.
+    out["settling_time"][ok] = metrics.settling_time(t, y, target)
+    out["overshoot"][ok] = metrics.overshoot(t, y, target)
+    out["max_abs_u"][ok] = np.max(np.abs(u), axis=-1)
+    out["max_abs_sigma"][ok] = metrics.sigma_accuracy(t, sigma, win)
+    for j, i in enumerate(np.flatnonzero(ok)):
+        out["steady_state_error"][i] = metrics.steady_state_error(t, y[j], target, win)
+        out["energy"][i] = metrics.energy(t, u[j])
+        out["chattering_index"][i] = metrics.chattering_index(t, u[j], window=win)
 
 
 def simulate_point(spec, start, stop=None):

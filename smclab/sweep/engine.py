@@ -16,11 +16,11 @@ import uuid
 
 import numpy as np
 
-from .chunk import METRICS, STATUS_CODES, run_chunk
+from .chunk import METRICS, STATUS_CODES, run_chunk, simulate_point
 from .spec import make_spec
 from .store import SweepStore
 
-__all__ = ["sweep", "local_cluster", "SCHEDULERS", "local_workers"]
+__all__ = ["sweep", "trajectories", "local_cluster", "SCHEDULERS", "local_workers"]
 
 #: Where the chunks run when no client is given: "distributed" (an embedded
 #: dask.distributed LocalCluster, the default), "processes" (dask's local
@@ -56,15 +56,21 @@ def local_cluster(n_workers=None, dashboard=False):
     -------
     distributed.LocalCluster
     """
+    import dask
     from distributed import LocalCluster
 
-    # The scheduler always serves HTTP (health checks; the dashboard too if bokeh is
-    # installed and dashboard=True): on a free loopback port, not distributed's :8787.
-    return LocalCluster(n_workers=n_workers or local_workers(), threads_per_worker=1,
-                        processes=True, host="127.0.0.1", scheduler_port=0,
-                        dashboard_address="127.0.0.1:0",
-                        scheduler_kwargs={"dashboard": bool(dashboard)},
-                        silence_logs=logging.ERROR, worker_dashboard_address=None)
+    # distributed starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which turns off
+    # glibc's adaptive mmap threshold: every chunk's trajectory arrays are then fresh
+    # pages (measured: 15-20 % of a worker's time in page faults). A sweep's arrays have
+    # the same sizes chunk after chunk, so let glibc reuse them.
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        # The scheduler always serves HTTP (health checks; the dashboard too if bokeh is
+        # installed and dashboard=True): on a free loopback port, not distributed's :8787.
+        return LocalCluster(n_workers=n_workers or local_workers(), threads_per_worker=1,
+                            processes=True, host="127.0.0.1", scheduler_port=0,
+                            dashboard_address="127.0.0.1:0",
+                            scheduler_kwargs={"dashboard": bool(dashboard)},
+                            silence_logs=logging.ERROR, worker_dashboard_address=None)
 
 
 def sweep(plant, law, grid=None, draws=None, n_draws=None, seed=None, *, x0, t_final,
@@ -145,9 +151,10 @@ def sweep(plant, law, grid=None, draws=None, n_draws=None, seed=None, *, x0, t_f
     n_workers : int, optional
         Worker processes of the embedded scheduler; default every core.
     chunk_size : int, optional
-        Runs per chunk; default about 64 chunks of at most 1000 runs (and about
-        64 MB of trajectories each). The results do not depend on it, but a
-        store remembers it.
+        Runs per chunk; default about 2e6 samples of runs (a few tenths of a
+        second of work, about 128 MB of trajectories while it runs), at most
+        1000 runs, and at least 16 chunks. The results do not depend on it, but
+        a store remembers it.
     progress : bool, default True
         A progress bar (tqdm: a widget in a notebook, text in a terminal).
     dashboard : bool, default False
@@ -199,6 +206,58 @@ def sweep(plant, law, grid=None, draws=None, n_draws=None, seed=None, *, x0, t_f
         with _progress_bar(progress, spec.n_chunks, spec.n_chunks - len(todo)) as bar:
             _execute(spec, todo, sink, bar, client, scheduler, n_workers, dashboard)
     return to_dataset(spec, sink.read())
+
+
+def trajectories(plant, law, points, **kwargs):
+    """The full responses of a few points of a sweep (which keeps only metrics).
+
+    Parameters
+    ----------
+    plant, law
+        As given to :func:`sweep`.
+    points : sequence of dict
+        Each a point of the sweep's Dataset: a value of every grid axis and a
+        ``draw`` index, e.g. ``{"K": 20.0, "draw": 3}`` (``draw`` may be left
+        out with one draw).
+    **kwargs
+        The other arguments of the :func:`sweep` call (``grid``, ``draws``,
+        ``n_draws``, ``seed``, ``x0``, ``t_final``, ...); those of its engine
+        (``store``, ``client``, ``progress``, ...) are ignored.
+
+    Returns
+    -------
+    list of SimulationResult
+        One single-run result per point, the run the sweep measured there.
+    """
+    for name in ("store", "client", "scheduler", "n_workers", "progress", "dashboard"):
+        kwargs.pop(name, None)
+    args = dict(grid=None, draws=None, n_draws=None, seed=None, Ts=1e-3, substeps=1,
+                u_max=None, disturbance=None, sensor=None, controller_model=None,
+                gamma_min=None, divergence_bound=1e6, backend="auto", window=None,
+                chunk_size=None)
+    args.update(kwargs)
+    spec = make_spec(plant, law, **args)
+    layout = spec.layout
+    out = []
+    for point in points:
+        point = dict(point)
+        point.setdefault("draw", 0)
+        unknown = sorted(set(point) - set(layout.dims))
+        missing = [d for d in layout.dims if d not in point]
+        if unknown or missing:
+            raise ValueError(f"trajectories: point {point!r} must give each of {list(layout.dims)}"
+                             f"; unknown {unknown}, missing {missing}")
+        index = []
+        for dim in layout.dims:
+            values = np.arange(spec.n_draws) if dim == "draw" else spec.grid[dim]
+            where = np.flatnonzero(values == point[dim])
+            if where.size != 1:
+                raise ValueError(f"trajectories: {dim} = {point[dim]!r} is not a value of the "
+                                 f"sweep's {dim} axis {values.tolist()}")
+            index.append(int(where[0]))
+        run = int(np.ravel_multi_index([index[d] for d in layout.order], layout.run_shape))
+        out.append(simulate_point(spec, run).run(0))
+    return out
 
 
 # -- executing the chunks ---------------------------------------------------------------

@@ -429,13 +429,16 @@ def _layout(grid, knobs, draws, n_draws):
 
 
 def default_chunk_size(n_runs, n_samples):
-    """Runs per chunk: about 64 chunks, at most 1000 runs and about 64 MB of trajectories.
+    """Runs per chunk: about 2e6 samples of runs, at most 1000 runs, at least 16 chunks.
 
-    It depends on the sweep only (not on the workers), so that a restarted sweep
-    finds the same chunks in its store.
+    2e6 run-samples is a few tenths of a second of the compiled loop and about
+    128 MB of trajectories (x, u, sigma, ...) while the chunk runs: long enough
+    for Dask's cost per task (some ms) not to count, small enough for a worker
+    per core. At least 16 chunks, so that small sweeps still spread over the
+    cores. It depends on the sweep only (not on the workers), so that a
+    restarted sweep finds the same chunks in its store.
     """
-    memory = max(1, int(64e6 // (n_samples * 8 * 8)))   # x (4), u, sigma, xi ... 8 doubles
-    return int(max(1, min(1000, memory, -(-n_runs // 64))))
+    return int(max(1, min(1000, 2_000_000 // n_samples, -(-n_runs // 16))))
 
 
 def make_spec(plant, law, *, grid, draws, n_draws, seed, x0, t_final, Ts, substeps, u_max,
