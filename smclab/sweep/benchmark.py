@@ -65,7 +65,6 @@ def _warm(client, plant, law):
 
 def run(n_gains=100, n_draws=100, t_final=5.0):
     """Time the sweep (see the module); yields the lines to print."""
-    import psutil
     import smclab
     from distributed import Client
 
@@ -99,13 +98,11 @@ def run(n_gains=100, n_draws=100, t_final=5.0):
     for workers in (1, 2):
         with local_cluster(workers) as cluster, Client(cluster) as client:
             _warm(client, plant, law)
-            procs = [psutil.Process(pid) for pid in client.run(os.getpid).values()]
-            procs.append(psutil.Process())        # the scheduler and the client run here
-            before = _cpu(procs)
+            before = _cpu(client)
             start = time.perf_counter()
             results[workers] = smclab.sweep(plant, law, client=client, **kwargs)
             times[workers] = time.perf_counter() - start
-            cpus[workers] = _cpu(procs) - before
+            cpus[workers] = _cpu(client) - before
     yield (f"  sweep on a running LocalCluster, 1 worker:  {times[1]:6.2f} s -> engine cost "
            f"{times[1] / base:.2f}x the bare simulate calls (target <= 1.15x), "
            f"{times[1] / chunks:.2f}x the same chunks in-process")
@@ -130,12 +127,9 @@ def run(n_gains=100, n_draws=100, t_final=5.0):
            f"N = 64: {per_run * 1e6 / 64:.0f} s)")
 
 
-def _cpu(procs):
-    total = 0.0
-    for p in procs:
-        t = p.cpu_times()
-        total += t.user + t.system
-    return total
+def _cpu(client):
+    """CPU seconds used so far by the workers and by this process (scheduler, client)."""
+    return sum(client.run(time.process_time).values()) + time.process_time()
 
 
 def _spec_args(kwargs):

@@ -164,11 +164,15 @@ def measure_into(res, window, out):
     out["settling_time"][ok] = metrics.settling_time(t, y, target)
     out["overshoot"][ok] = metrics.overshoot(t, y, target)
     out["max_abs_u"][ok] = np.max(np.abs(u), axis=-1)
-    out["max_abs_sigma"][ok] = metrics.sigma_accuracy(t, sigma, win)
+    # The steady-state window, cut here as metrics cuts it (t >= t[-1] - window): the
+    # windowed metrics then select every sample of what they are given, the same numbers.
+    w = t >= t[-1] - win
+    tw, yw, uw = t[w], y[..., w], u[..., w]
+    out["max_abs_sigma"][ok] = metrics.sigma_accuracy(tw, sigma[..., w], win)
     for j, i in enumerate(np.flatnonzero(ok)):
-        out["steady_state_error"][i] = metrics.steady_state_error(t, y[j], target, win)
+        out["steady_state_error"][i] = metrics.steady_state_error(tw, yw[j], target, win)
         out["energy"][i] = metrics.energy(t, u[j])
-        out["chattering_index"][i] = metrics.chattering_index(t, u[j], window=win)
+        out["chattering_index"][i] = metrics.chattering_index(tw, uw[j], window=win)
 
 
 def simulate_point(spec, start, stop=None):
