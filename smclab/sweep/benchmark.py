@@ -12,7 +12,11 @@ minute on two cores) is timed four ways:
 
 It prints the throughput of two workers against one (the issue's target: at
 least 1.7x) and the engine's cost against the baseline at one worker (at most
-1.15x), then the arithmetic for 10^6 runs of 15 s.
+1.15x), in wall time and in CPU time (the workers' and this process's, which
+hosts the scheduler and the client), with the load average: on a machine whose
+cores other jobs share, wall time measures them too, and the CPU time per run
+and the cores the sweep got say what the engine itself costs. Then the
+arithmetic for 10^6 runs of 15 s.
 """
 
 from __future__ import annotations
@@ -111,7 +115,11 @@ def run(n_gains=100, n_draws=100, t_final=5.0):
     yield (f"  CPU time (workers + scheduler/client process): in-process "
            f"{base_cpu:.2f} s bare, {chunks_cpu:.2f} s with metrics; sweep "
            f"{cpus[1]:.2f} s on 1 worker ({cpus[1] / chunks_cpu:.2f}x), {cpus[2]:.2f} s on 2 "
-           f"({cpus[2] / chunks_cpu:.2f}x): the work scales if the cores are free")
+           f"({cpus[2] / chunks_cpu:.2f}x)")
+    yield (f"  cores the sweep got: {cpus[1] / times[1]:.2f} with 1 worker, "
+           f"{cpus[2] / times[2]:.2f} with 2 (of {os.cpu_count()}; other processes had the "
+           f"rest); throughput per core-second, 2 workers / 1: "
+           f"{cpus[1] / cpus[2]:.2f}")
     start = time.perf_counter()
     default = smclab.sweep(plant, law, **kwargs)
     total = time.perf_counter() - start
@@ -120,8 +128,9 @@ def run(n_gains=100, n_draws=100, t_final=5.0):
     same = results[1].identical(results[2]) and results[1].identical(default)
     yield f"  the three Datasets identical: {same}"
     yield f"  load average after: {os.getloadavg()[0]:.2f} (other processes share the cores)"
-    per_run = times[2] / n * 2 / t_final * 15.0       # core-seconds per 15 s run
-    yield (f"  10^6 runs of 15 s at {1e3 * per_run:.2f} ms of one core each: "
+    per_run = cpus[1] / n / t_final * 15.0            # core-seconds per 15 s run
+    yield (f"  10^6 runs of 15 s at {1e3 * per_run:.2f} ms of one core each (the 1-worker "
+           f"sweep's CPU time, scaled): "
            f"{per_run * 1e6 / 60:.0f} core-minutes; on N cores about "
            f"{per_run * 1e6 / 60:.0f}/N minutes (N = 2: {per_run * 1e6 / 120:.0f} min, "
            f"N = 64: {per_run * 1e6 / 64:.0f} s)")
