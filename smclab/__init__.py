@@ -77,6 +77,8 @@ _SUBMODULES = (
     "sensors",
     "simulation",
     "simulator",
+    "stable",
+    "sweep",
     "validation",
 )
 

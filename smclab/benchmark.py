@@ -451,6 +451,11 @@ def _arguments(argv):
         action="store_true",
         help="skip the compiled backend and the hand-written numba loop",
     )
+    parser.add_argument(
+        "--skip-sweep",
+        action="store_true",
+        help="skip the sweep on Dask (smclab.sweep.benchmark, 10 000 runs)",
+    )
     parser.add_argument("--import-only", action="store_true", help="time the imports only")
     return parser.parse_args(argv)
 
@@ -482,6 +487,16 @@ def main(argv=None):
     if args.import_only:
         _print_import_times()
         return
+    _simulation_benchmark(args)
+    if not args.skip_sweep:
+        from .sweep import benchmark as sweep_benchmark
+
+        print()
+        sweep_benchmark.main()
+
+
+def _simulation_benchmark(args):
+    """The simulator's part of :func:`main`: single runs, batches, the compiled backend."""
 
     sp = scenario("set_point")
     x0, t_final, Ts = np.array(sp["x0"]), sp["t_final"], 1e-3
