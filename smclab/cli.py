@@ -102,8 +102,13 @@ def _parser() -> argparse.ArgumentParser:
         help="where to write compare.html (default: RUN_B/compare-<folder name of RUN_A>)",
     )
     cmp.add_argument(
-        "--rtol", type=_tolerance, default=0.0, metavar="R",
-        help="numbers a and b count as unchanged when |b - a| <= R max(|a|, |b|) (default 0: only equal numbers)",
+        "--rtol", type=_tolerance, default=None, metavar="R",
+        help="numbers a and b count as unchanged when |b - a| <= max(R max(|a|, |b|), ATOL) (default 1e-9)",
+    )
+    cmp.add_argument(
+        "--atol", type=_tolerance, default=None, metavar="ATOL",
+        help="numbers a and b count as unchanged when |b - a| <= ATOL (default 1e-12, below which a result is "
+        "round-off); --rtol 0 --atol 0 compares exactly",
     )
     cmp.set_defaults(handler=_compare)
     return parser
@@ -187,7 +192,7 @@ def _refresh(args) -> int:
 
 
 def _compare(args) -> int:
-    comparison = rp.compare_runs(args.run_a, args.run_b, rtol=args.rtol)
+    comparison = rp.compare_runs(args.run_a, args.run_b, rtol=args.rtol, atol=args.atol)
     out = args.out if args.out is not None else comparison.b.folder / f"compare-{comparison.a.folder.name}"
     page = rp.write_comparison(comparison, out)
     print(rp.format_comparison(comparison))

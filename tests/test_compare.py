@@ -39,8 +39,11 @@ CHANGED = [
     ("zero", 0.0, 0.5, None),  # relative to zero: undefined
     ("samples[3]", cmp.ABSENT, 4.0, None),  # paths only B has come last
 ]
-# count (2 and 2.0), empty, label, poles[1], samples[0], samples[2], tracking.overshoot
-UNCHANGED = 7
+# count (2 and 2.0), empty, label, poles[1], samples[0], samples[2], tracking.overshoot, and two
+# round-off changes under the default noise floor: last_digits (383.3751315093324 -> ...326, 5e-16
+# relative) and residual (6.6e-15 -> 1.1e-14, below 1e-12)
+UNCHANGED = 9
+ROUND_OFF = [("last_digits", 383.3751315093324, 383.3751315093326), ("residual", 6.6e-15, 1.1e-14)]
 
 
 def run_cli(*args):
@@ -90,6 +93,28 @@ def test_results_that_changed_are_listed_by_path_with_the_relative_change(demo):
     assert demo.unchanged == UNCHANGED
 
 
+def test_the_default_noise_floor_hides_round_off_and_exact_shows_it():
+    exact = next(nb for nb in rp.compare_runs(RUN_A, RUN_B, rtol=0, atol=0).notebooks if nb.name == "03_demo")
+    listed = {c.path: (c.a, c.b) for c in exact.results}
+    for path, a, b in ROUND_OFF:
+        assert listed[path] == (a, b)
+    assert exact.unchanged == UNCHANGED - len(ROUND_OFF)
+    # --atol alone: the residual goes, the last digits stay (they differ by 5.7e-14 > 1e-14)
+    atol = next(nb for nb in rp.compare_runs(RUN_A, RUN_B, rtol=0, atol=1e-14).notebooks if nb.name == "03_demo")
+    assert {"last_digits"} == {c.path for c in atol.results} - {row[0] for row in CHANGED}
+
+
+def test_changes_carry_the_unit_and_meaning_declared_in_the_results_or_the_table(demo):
+    by_path = {c.path: c for c in demo.results}
+    # declared by B's own "_about" section
+    assert (by_path["tracking.settling_time"].unit, by_path["tracking.settling_time"].meaning) == (
+        "s", "time after which the ball stays in the 2 % band")
+    # not declared by the run: smclab.report.units' table, by the path's last part
+    assert by_path["poles[0]"].unit == "1/s"
+    assert (by_path["method"].unit, by_path["method"].meaning) == ("", "")  # no one says
+    assert "_about" not in {c.path.split(".")[0] for c in demo.results}
+
+
 def test_rtol_counts_close_numbers_as_unchanged():
     demo = next(nb for nb in rp.compare_runs(RUN_A, RUN_B, rtol=1e-6).notebooks if nb.name == "03_demo")
     # samples[1] moved by 5e-8 relative; the next smallest change is 20 %
@@ -101,6 +126,8 @@ def test_rtol_counts_close_numbers_as_unchanged():
 def test_rtol_must_be_finite_and_not_negative(rtol):
     with pytest.raises(ValueError, match="rtol must be a finite number >= 0"):
         rp.compare_runs(RUN_A, RUN_B, rtol=rtol)
+    with pytest.raises(ValueError, match="atol must be a finite number >= 0"):
+        rp.compare_runs(RUN_A, RUN_B, atol=rtol)
 
 
 def test_every_kind_of_leaf_is_flattened():
@@ -137,13 +164,16 @@ def test_terminal_summary_lists_both_values_and_the_change():
         "  K          2.0           8.0",
         "  extra      not declared  1.0",
     ]
+    assert demo[3].split() == ["result", "A", "B", "change", "unit", "meaning"]
     rows = {line.split()[0]: line.split()[1:] for line in demo[4:-1]}
     assert rows["K"] == ["2.0", "8.0", "+300", "%"]
-    assert rows["tracking.settling_time"] == ["1.5", "1.2", "-20", "%"]
+    assert rows["tracking.settling_time"] == ["1.5", "1.2", "-20", "%", "s", *"time after which the ball stays "
+                                              "in the 2 % band".split()]
     assert rows["samples[1]"] == ["2.0", "2.0000001", "+5e-06", "%"]  # 6 digits would show 2.0 twice
-    assert rows["poles[2]"] == ["-3.0", "absent"]
+    assert rows["poles[2]"] == ["-3.0", "absent", "1/s", "closed-loop", "poles"]
     assert list(rows) == [row[0] for row in CHANGED]
-    assert demo[-1] == "  11 results changed, 7 unchanged; 4 figure pairs on the page"
+    assert demo[-1] == "  11 results changed, 9 unchanged; 5 figure pairs on the page, 4 changed"
+    assert "numbers count as unchanged when |B - A| <= 1e-09 max(|A|, |B|) or |B - A| <= 1e-12" in text
 
 
 # --------------------------------------------------------------------------
@@ -159,23 +189,54 @@ def _pngs(path):
 
 
 def test_figures_pair_by_cell_and_rank_within_the_cell(demo):
-    red, green, blue = _pngs(RUN_A / "03_demo.ipynb")
-    dark_red, dark_green, purple = _pngs(RUN_B / "03_demo.ipynb")
+    red, green, blue, same = _pngs(RUN_A / "03_demo.ipynb")
+    dark_red, dark_green, purple, same_b = _pngs(RUN_B / "03_demo.ipynb")
+    assert same == same_b == red
     # B's injected-parameters cell is skipped and its warning between two figures does not shift them
     assert [(f.cell, f.figure, f.a, f.b) for f in demo.figures] == [
-        (2, 0, red, dark_red),
-        (2, 1, green, dark_green),
-        (3, 0, blue, None),
-        (4, 0, None, purple),
+        (3, 0, red, dark_red),
+        (3, 1, green, dark_green),
+        (5, 0, blue, None),
+        (6, 0, None, purple),
+        (8, 0, red, red),
     ]
-    assert [(f.count_a, f.count_b) for f in demo.figures] == [(2, 3), (2, 3), (3, None), (None, 5)]
+    assert [(f.count_a, f.count_b) for f in demo.figures] == [(2, 3), (2, 3), (3, None), (None, 5), (5, 6)]
+
+
+def test_figures_are_marked_changed_and_labelled_by_their_section(demo):
+    assert [f.changed for f in demo.figures] == [True, True, True, True, False]
+    # the heading's text without Markdown emphasis; the title (#) is no section
+    assert [f.section for f in demo.figures] == ["1. Two figures"] * 2 + ["2. One more"] * 2 + ["3. The same in both"]
+    assert demo.figures[2].label == "2. One more: In [3] in A, In [–] in B, figure 1 of the cell"
+
+
+def test_figures_with_other_bytes_but_the_same_pixels_are_unchanged():
+    import base64
+    import io
+
+    import matplotlib.image
+    import numpy as np
+
+    pixels = np.zeros((4, 5, 3))
+    pixels[1, 2] = 1.0
+    pngs = []
+    for metadata in ({"Software": "one"}, {"Software": "two"}):
+        buffer = io.BytesIO()
+        matplotlib.image.imsave(buffer, pixels, format="png", metadata=metadata)
+        pngs.append(base64.b64encode(buffer.getvalue()).decode())
+    assert pngs[0] != pngs[1]
+    assert cmp.same_image(*pngs)
+    pixels[0, 0] = 0.5
+    buffer = io.BytesIO()
+    matplotlib.image.imsave(buffer, pixels, format="png")
+    assert not cmp.same_image(pngs[0], base64.b64encode(buffer.getvalue()).decode())
 
 
 def test_a_missing_executed_notebook_leaves_empty_slots_and_a_note(tmp_path):
     a, b = copy_runs(tmp_path)
     (b / "03_demo.ipynb").unlink()
     demo = next(nb for nb in rp.compare_runs(a, b).notebooks if nb.name == "03_demo")
-    assert [(f.a is not None, f.b) for f in demo.figures] == [(True, None)] * 3
+    assert [(f.a is not None, f.b) for f in demo.figures] == [(True, None)] * 4
     assert demo.notes == [f"{b / '03_demo.ipynb'} is missing: its figures are not shown"]
 
 
@@ -241,20 +302,25 @@ def test_page_has_the_tables(page):
         ["K", "2.0", "8.0", "switching gain"],
         ["extra", "not declared", "1.0", "a parameter only B declares"],
     ]
-    assert results[0] == ["result", "A", "B", "change"]
+    assert results[0] == ["result", "A", "B", "change", "unit", "meaning"]
     assert [row[0] for row in results[1:]] == [row[0] for row in CHANGED]
-    assert results[1] == ["K", "2.0", "8.0", "+300 %"]
-    assert "7 results unchanged" in html.sections["03_demo"]["text"]
+    assert results[1] == ["K", "2.0", "8.0", "+300 %", "", ""]
+    settling = next(row for row in results if row[0] == "tracking.settling_time")
+    assert settling[4:] == ["s", "time after which the ball stays in the 2 % band"]
+    assert "9 results unchanged" in html.sections["03_demo"]["text"]
 
 
 def test_page_shows_the_figures_side_by_side_with_empty_slots(page):
     _, html = page
-    red, green, blue = _pngs(RUN_A / "03_demo.ipynb")
-    dark_red, dark_green, purple = _pngs(RUN_B / "03_demo.ipynb")
-    shown = (red, dark_red, green, dark_green, blue, purple)  # pair by pair, A then B
+    red, green, blue, _ = _pngs(RUN_A / "03_demo.ipynb")
+    dark_red, dark_green, purple, _ = _pngs(RUN_B / "03_demo.ipynb")
+    shown = (red, dark_red, green, dark_green, blue, purple, red, red)  # pair by pair, A then B
     assert html.sections["03_demo"]["imgs"] == [f"data:image/png;base64,{png}" for png in shown]
     text = " ".join(html.sections["03_demo"]["text"].split())
-    assert "In [3] in A, In [–] in B, figure 1 of the cell A B no figure here in run B" in text
+    assert ("2. One more: In [3] in A, In [–] in B, figure 1 of the cell — changed A B no figure here in run B"
+            in text)
+    assert "3. The same in both: In [5] in A, In [6] in B, figure 1 of the cell — unchanged (same pixels)" in text
+    assert "5 figure pairs, 4 changed." in text
     assert "no figure here in run A" in text
 
 
@@ -355,7 +421,7 @@ def test_a_missing_or_broken_results_file_is_a_note_not_a_crash(tmp_path, damage
     assert code == 0
     assert f"  note: {results} {note}" in out and "results not compared" in out
     assert "03_demo\n  parameter" in out and "tracking.settling_time" not in out
-    assert "  results not compared; 4 figure pairs on the page" in out  # not "no results changed"
+    assert "  results not compared; 5 figure pairs on the page, 4 changed" in out  # not "no results changed"
 
 
 @pytest.mark.parametrize("value", ["-1", "nan", "x"])
@@ -405,10 +471,10 @@ def test_template_runs_differ_in_k_and_the_results_it_moved(template_runs):
     start = lines.index("00_template")
     assert lines[start + 1].split() == ["parameter", "A", "B"]
     assert lines[start + 2].split() == ["K", default_k, "8.0"]
-    assert lines[start + 3].split() == ["result", "A", "B", "change"]
+    assert lines[start + 3].split() == ["result", "A", "B", "change", "unit", "meaning"]
     listed = [line.split()[0] for line in lines[start + 4 : start + 4 + len(moved)]]
     assert listed == moved
-    counts = f"  {len(moved)} results changed, {len(a) - len(moved)} unchanged; 1 figure pair on the page"
+    counts = f"  {len(moved)} results changed, {len(a) - len(moved)} unchanged; 1 figure pair on the page, 1 changed"
     assert lines[start + 4 + len(moved)] == counts
     # page: the same, and the template's one figure from both runs
     parameters, results = html.sections["00_template"]["tables"]
@@ -416,3 +482,23 @@ def test_template_runs_differ_in_k_and_the_results_it_moved(template_runs):
     assert [row[0] for row in results[1:]] == moved
     (png_a,), (png_b,) = (_pngs(root / run / "00_template.ipynb") for run in ("default", "K8"))
     assert html.sections["00_template"]["imgs"] == [f"data:image/png;base64,{png}" for png in (png_a, png_b)]
+
+
+def test_write_results_puts_units_where_compare_reads_them(tmp_path):
+    path = tmp_path / "r.json"
+    rp.write_results(path, {"t_s": 1.5}, about={"t_s": {"unit": "s", "meaning": "settling time"}})
+    data = json.loads(path.read_text())
+    assert data == {"t_s": 1.5, "_about": {"t_s": {"unit": "s", "meaning": "settling time"}}}
+    changes, unchanged = cmp.diff_results(data, {**data, "t_s": 2.0})
+    assert [(c.path, c.unit, c.meaning) for c in changes] == [("t_s", "s", "settling time")] and unchanged == 0
+    with pytest.raises(TypeError, match="data has a key '_about'"):
+        rp.write_results(path, {"_about": 1}, about={})
+
+
+def test_cli_atol_and_rtol_zero_list_the_round_off(tmp_path):
+    code, out, _ = run_cli("compare", RUN_A, RUN_B, "--out", tmp_path / "page", "--rtol", "0", "--atol", "0")
+    assert code == 0
+    assert "numbers count as unchanged only when equal" in out
+    assert re.search(r"^  residual\s+6\.6e-15\s+1\.1e-14\s+\+66\.7 %\s+Riccati residual, round-off$", out, re.M)
+    code, out, _ = run_cli("compare", RUN_A, RUN_B, "--out", tmp_path / "page")
+    assert code == 0 and not re.search(r"^  residual", out, re.M)

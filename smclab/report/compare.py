@@ -34,7 +34,14 @@ from .errors import ReportError
 from .files import write_text
 from .index import INDEX_JSON, NotebookResult
 from .notebooks import RUN_TAGS, reading_order
+from .results import ABOUT_KEY
 
+#: The default noise floor: two numbers count as unchanged when
+#: ``|b - a| <= max(DEFAULT_RTOL * max(|a|, |b|), DEFAULT_ATOL)``. 1e-9 relative leaves
+#: out a float's last 7 of its 16 digits, which a different CPU's SIMD kernels or
+#: summation order can change; 1e-12 absolute leaves out round-off residuals (a
+#: Riccati residual of 6.6e-15 against 1.1e-14) whose relative change means nothing.
+DEFAULT_RTOL, DEFAULT_ATOL = 1e-9, 1e-12
 #: File name of the comparison page inside the output folder.
 COMPARE_HTML = "compare.html"
 #: Fields of an index.json entry that a comparison reads and cannot do without.
@@ -93,12 +100,16 @@ class ParameterChange:
 @dataclasses.dataclass(frozen=True)
 class ResultChange:
     """A result that changed: its path, its value in A and B (:data:`ABSENT` if missing), and
-    ``relative``, ``(b - a) / |a|`` (``|b - a| / |a|`` for complex numbers), ``None`` if undefined."""
+    ``relative``, ``(b - a) / |a|`` (``|b - a| / |a|`` for complex numbers), ``None`` if undefined;
+    ``unit`` and ``meaning`` as the notebook (or :data:`smclab.report.units.UNITS`) declares them, ``""``
+    if no one does."""
 
     path: str
     a: Any
     b: Any
     relative: float | None
+    unit: str = ""
+    meaning: str = ""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,10 +128,17 @@ class FigurePair:
     b: str | None
     count_a: int | None
     count_b: int | None
+    section: str = ""
+
+    @property
+    def changed(self) -> bool:
+        """Whether the two figures differ: one is missing, or their pixels differ (:func:`same_image`)."""
+        return self.a is None or self.b is None or not same_image(self.a, self.b)
 
     @property
     def label(self) -> str:
-        """Where the figure is, as the notebooks' pages number cells: ``In [5], figure 1 of the cell``."""
+        """Where the figure is: its section, then the cell as the pages number it,
+        ``Section 3, The reaching phase: In [5], figure 1 of the cell``."""
         if self.count_a == self.count_b:
             where = f"In [{self.count_a if self.count_a is not None else ' '}]"
         else:
@@ -128,7 +146,25 @@ class FigurePair:
                 f"In [{count if count is not None else '–'}] in {side}{',' if side == 'A' else ''}"
                 for side, count in (("A", self.count_a), ("B", self.count_b))
             )
-        return f"{where}, figure {self.figure + 1} of the cell"
+        cell = f"{where}, figure {self.figure + 1} of the cell"
+        return f"{self.section}: {cell}" if self.section else cell
+
+
+def same_image(png_a: str, png_b: str) -> bool:
+    """Whether two base64 PNGs show the same pixels (equal bytes, or equal decoded pixels)."""
+    if png_a == png_b:
+        return True
+    import base64
+    import io
+
+    import matplotlib.image
+    import numpy as np
+
+    try:
+        a, b = (matplotlib.image.imread(io.BytesIO(base64.b64decode(p)), format="png") for p in (png_a, png_b))
+    except Exception:  # a damaged PNG: it shows something else than the other, whatever it is
+        return False
+    return a.shape == b.shape and bool(np.array_equal(a, b))
 
 
 @dataclasses.dataclass
@@ -184,6 +220,7 @@ class Comparison:
     b: Run
     rtol: float
     notebooks: list
+    atol: float = 0.0
 
 
 # --------------------------------------------------------------------------
@@ -288,10 +325,11 @@ def _number(value: Any) -> bool:
     return isinstance(value, (int, float, complex)) and not isinstance(value, bool)
 
 
-def _same(a: Any, b: Any, rtol: float = 0.0) -> bool:
-    """Whether two JSON values are the same: numbers within `rtol` (``2 == 2.0``), others equal and of one type."""
+def _same(a: Any, b: Any, rtol: float = 0.0, atol: float = 0.0) -> bool:
+    """Whether two JSON values are the same: numbers within `rtol` or `atol` (``2 == 2.0``),
+    others equal and of one type."""
     if _number(a) and _number(b):
-        return cmath.isclose(a, b, rel_tol=rtol, abs_tol=0.0)
+        return cmath.isclose(a, b, rel_tol=rtol, abs_tol=atol)
     return type(a) is type(b) and a == b
 
 
@@ -362,8 +400,45 @@ def flatten_results(data: Mapping[str, Any]) -> dict[str, Any]:
             leaves[path] = value
 
     for key, value in data.items():
-        walk(value, key)
+        if key != ABOUT_KEY:
+            walk(value, key)
     return leaves
+
+
+def describe(path: str, about: Mapping[str, Any] | None = None) -> tuple[str, str]:
+    """The unit and meaning of the result at `path`: ``(unit, meaning)``, ``""`` where unknown.
+
+    Looked up first in `about`, the results file's own :data:`ABOUT_KEY`
+    section (written by ``write_results(..., about=...)``), then in
+    :data:`smclab.report.units.UNITS`; in each, the full path
+    (``laws.FOSMC.simulation.settling_time``) is tried, then the path
+    without list indices, then ever shorter tails of it (``settling_time``),
+    so that one entry describes a quantity wherever it is written.
+
+    Examples
+    --------
+    >>> describe("laws.FOSMC.settling_time", {"settling_time": {"unit": "s", "meaning": "time to the 2 % band"}})
+    ('s', 'time to the 2 % band')
+    >>> describe("poles[2]", {"poles": "1/s"})
+    ('1/s', '')
+    """
+    import re
+
+    from .units import UNITS
+
+    bare = re.sub(r"\[\d+\]", "", path)
+    parts = bare.split(".")
+    keys = [path, *(".".join(parts[i:]) for i in range(len(parts)))]
+    for table in (about or {}), UNITS:
+        for key in keys:
+            entry = table.get(key) if isinstance(table, Mapping) else None
+            if isinstance(entry, str):
+                return entry, ""
+            if isinstance(entry, Mapping):
+                return str(entry.get("unit", "")), str(entry.get("meaning", ""))
+            if isinstance(entry, (list, tuple)) and entry:
+                return str(entry[0]), str(entry[1]) if len(entry) > 1 else ""
+    return "", ""
 
 
 def _relative(a: Any, b: Any) -> float | None:
@@ -374,17 +449,20 @@ def _relative(a: Any, b: Any) -> float | None:
     return (b - a) / abs(a)
 
 
-def diff_results(a: Mapping[str, Any], b: Mapping[str, Any], rtol: float = 0.0) -> tuple[list[ResultChange], int]:
+def diff_results(
+    a: Mapping[str, Any], b: Mapping[str, Any], rtol: float = 0.0, atol: float = 0.0
+) -> tuple[list[ResultChange], int]:
     """The results that changed from `a` to `b` (two notebooks' JSON results), and how many did not.
 
     Parameters
     ----------
     a, b : mapping
         Results as read from ``NAME.json``.
-    rtol : float, optional
-        Two numbers are unchanged when ``|b - a| <= rtol * max(|a|, |b|)``
-        (:func:`cmath.isclose`); with the default 0 only equal numbers are,
-        so a float that differs in its last printed digit has changed.
+    rtol, atol : float, optional
+        Two numbers are unchanged when ``|b - a| <= max(rtol * max(|a|, |b|), atol)``
+        (:func:`cmath.isclose`); with the defaults 0 only equal numbers are,
+        so a float that differs in its last digit has changed. ``smclab
+        compare`` passes :data:`DEFAULT_RTOL` and :data:`DEFAULT_ATOL`.
         ``null`` and a number differ, as do values of different types;
         ``true``/``false`` and strings change when they are not equal.
 
@@ -402,14 +480,20 @@ def diff_results(a: Mapping[str, Any], b: Mapping[str, Any], rtol: float = 0.0) 
     ([('K', 2.0, 8.0, 3.0), ('p[1]', 2, ABSENT, None)], 2)
     """
     leaves_a, leaves_b = flatten_results(a), flatten_results(b)
+    about = {**_about(a), **_about(b)}
     changes, unchanged = [], 0
     for path in [*leaves_a, *(p for p in leaves_b if p not in leaves_a)]:
         value_a, value_b = leaves_a.get(path, ABSENT), leaves_b.get(path, ABSENT)
-        if _same(value_a, value_b, rtol):
+        if _same(value_a, value_b, rtol, atol):
             unchanged += 1
         else:
-            changes.append(ResultChange(path, value_a, value_b, _relative(value_a, value_b)))
+            changes.append(ResultChange(path, value_a, value_b, _relative(value_a, value_b), *describe(path, about)))
     return changes, unchanged
+
+
+def _about(data: Mapping[str, Any]) -> Mapping[str, Any]:
+    about = data.get(ABOUT_KEY)
+    return about if isinstance(about, Mapping) else {}
 
 
 # --------------------------------------------------------------------------
@@ -434,6 +518,25 @@ def notebook_figures(nb) -> dict[tuple[int, int], tuple[str, int | None]]:
     return figures
 
 
+def cell_sections(nb) -> list[str]:
+    """The section each cell of `nb` belongs to (counted as :func:`notebook_figures` counts them):
+    the text of the last Markdown heading at or above it (``## 3. The reaching phase``
+    gives ``3. The reaching phase``), ``""`` before the first heading (the title, ``#``, is skipped
+    when a deeper heading follows it)."""
+    import re
+
+    cells = [c for c in nb.cells if not RUN_TAGS & set(c.metadata.get("tags", []))]
+    sections, current = [], ""
+    for cell in cells:
+        if cell.cell_type == "markdown":
+            for line in cell.source.splitlines():
+                m = re.match(r"^(#{2,6})\s+(.*?)\s*#*\s*$", line)
+                if m:
+                    current = re.sub(r"[*_`]", "", m.group(2))
+        sections.append(current)
+    return sections
+
+
 def pair_figures(nb_a, nb_b) -> list[FigurePair]:
     """The figures of executed notebooks `nb_a` and `nb_b` paired by (cell, figure), in notebook order.
 
@@ -442,11 +545,15 @@ def pair_figures(nb_a, nb_b) -> list[FigurePair]:
     """
     figures_a = notebook_figures(nb_a) if nb_a is not None else {}
     figures_b = notebook_figures(nb_b) if nb_b is not None else {}
+    sections_a = cell_sections(nb_a) if nb_a is not None else []
+    sections_b = cell_sections(nb_b) if nb_b is not None else []
     pairs = []
     for cell, figure in sorted(figures_a.keys() | figures_b.keys()):
         png_a, count_a = figures_a.get((cell, figure), (None, None))
         png_b, count_b = figures_b.get((cell, figure), (None, None))
-        pairs.append(FigurePair(cell, figure, png_a, png_b, count_a, count_b))
+        names = sections_b if cell < len(sections_b) else sections_a
+        section = names[cell] if cell < len(names) else ""
+        pairs.append(FigurePair(cell, figure, png_a, png_b, count_a, count_b, section))
     return pairs
 
 
@@ -455,15 +562,19 @@ def pair_figures(nb_a, nb_b) -> list[FigurePair]:
 # --------------------------------------------------------------------------
 
 
-def compare_runs(run_a: str | os.PathLike, run_b: str | os.PathLike, *, rtol: float = 0.0) -> Comparison:
+def compare_runs(
+    run_a: str | os.PathLike, run_b: str | os.PathLike, *, rtol: float | None = None, atol: float | None = None
+) -> Comparison:
     """Compare the report runs in folders `run_a` (A) and `run_b` (B), notebook by notebook.
 
     Parameters
     ----------
     run_a, run_b : str or os.PathLike
         Report folders written by ``smclab report``.
-    rtol : float, optional
-        Relative tolerance for numbers (see :func:`diff_results`); 0, exact, by default.
+    rtol, atol : float, optional
+        The noise floor for numbers (see :func:`diff_results`): by default
+        :data:`DEFAULT_RTOL` and :data:`DEFAULT_ATOL`; ``rtol=0, atol=0``
+        compares exactly.
 
     Returns
     -------
@@ -479,15 +590,18 @@ def compare_runs(run_a: str | os.PathLike, run_b: str | os.PathLike, *, rtol: fl
     ValueError
         If `rtol` is negative or not finite.
     """
-    if not (_number(rtol) and not isinstance(rtol, complex) and math.isfinite(rtol) and rtol >= 0):
-        raise ValueError(f"rtol must be a finite number >= 0, got {rtol!r}")
+    rtol = DEFAULT_RTOL if rtol is None else rtol
+    atol = DEFAULT_ATOL if atol is None else atol
+    for label, tol in (("rtol", rtol), ("atol", atol)):
+        if not (_number(tol) and not isinstance(tol, complex) and math.isfinite(tol) and tol >= 0):
+            raise ValueError(f"{label} must be a finite number >= 0, got {tol!r}")
     a, b = read_run(run_a), read_run(run_b)
     check_layouts(a, b)
     names = reading_order(a.entries.keys() | b.entries.keys())
-    return Comparison(a, b, float(rtol), [compare_notebook(name, a, b, rtol) for name in names])
+    return Comparison(a, b, float(rtol), [compare_notebook(name, a, b, rtol, atol) for name in names], float(atol))
 
 
-def compare_notebook(name: str, a: Run, b: Run, rtol: float = 0.0) -> NotebookComparison:
+def compare_notebook(name: str, a: Run, b: Run, rtol: float = 0.0, atol: float = 0.0) -> NotebookComparison:
     """Compare notebook `name` between runs `a` and `b` (see :class:`NotebookComparison`)."""
     entry_a, entry_b = a.entries.get(name), b.entries.get(name)
     title = (entry_b or entry_a).get("title") or name
@@ -503,7 +617,7 @@ def compare_notebook(name: str, a: Run, b: Run, rtol: float = 0.0) -> NotebookCo
         return result
     results_a, results_b = _read_json(a, entry_a, result.notes), _read_json(b, entry_b, result.notes)
     if results_a is not None and results_b is not None:
-        result.results, result.unchanged = diff_results(results_a, results_b, rtol)
+        result.results, result.unchanged = diff_results(results_a, results_b, rtol, atol)
         result.results_compared = True
     result.figures = pair_figures(_read_notebook(a, entry_a, result.notes), _read_notebook(b, entry_b, result.notes))
     return result
@@ -626,12 +740,21 @@ def _run_line(label: str, run: Run) -> str:
 def format_comparison(comparison: Comparison) -> str:
     """The terminal summary of `comparison`: per notebook, the parameters that differ with
     both values and the results that changed with both values and the relative change."""
-    lines = ["smclab compare: " + _run_line("A", comparison.a), "                " + _run_line("B", comparison.b)]
-    if comparison.rtol:
-        lines.append(f"numbers within a relative {comparison.rtol:g} of each other count as unchanged")
+    lines = ["smclab compare: " + _run_line("A", comparison.a), "                " + _run_line("B", comparison.b),
+             noise_floor(comparison)]
     for nb in comparison.notebooks:
         lines += _notebook_summary(nb)
     return "\n".join(lines)
+
+
+def noise_floor(comparison: Comparison) -> str:
+    """The rule by which numbers counted as unchanged, in words."""
+    rtol, atol = comparison.rtol, comparison.atol
+    if not rtol and not atol:
+        return "numbers count as unchanged only when equal"
+    rule = " or ".join(part for part in (f"|B - A| <= {rtol:g} max(|A|, |B|)" if rtol else "",
+                                         f"|B - A| <= {atol:g}" if atol else "") if part)
+    return f"numbers count as unchanged when {rule} (--rtol, --atol)"
 
 
 def _notebook_summary(nb: NotebookComparison) -> list[str]:
@@ -648,12 +771,13 @@ def _notebook_summary(nb: NotebookComparison) -> list[str]:
         lines.append("  no parameter differs")
     if not failed:
         if nb.results:
-            rows = [("result", "A", "B", "change")]
-            rows += [(c.path, *shown_pair(c.a, c.b), format_relative(c)) for c in nb.results]
+            rows = [("result", "A", "B", "change", "unit", "meaning")]
+            rows += [(c.path, *shown_pair(c.a, c.b), format_relative(c), c.unit, c.meaning) for c in nb.results]
             lines += _columns(rows)
         compared = f"{count(len(nb.results), 'result')} changed, {nb.unchanged} unchanged"
+        changed = sum(f.changed for f in nb.figures)
         lines.append(f"  {compared if nb.results_compared else 'results not compared'}; "
-                     f"{count(len(nb.figures), 'figure pair')} on the page")
+                     f"{count(len(nb.figures), 'figure pair')} on the page, {changed} changed")
     lines += [f"  note: {note}" for note in nb.notes]
     return lines
 
@@ -677,7 +801,8 @@ def write_comparison(comparison: Comparison, out_dir: str | os.PathLike) -> Path
         return Path(os.path.relpath(run.folder / name, out)).as_posix() if name else None
 
     page = environment().get_template("compare.html.j2").render(
-        c=comparison, shown=shown_pair, relative=format_relative, link=link, count=count
+        c=comparison, shown=shown_pair, relative=format_relative, link=link, count=count,
+        floor=noise_floor(comparison),
     )
     write_text(out / COMPARE_HTML, page)
     return out / COMPARE_HTML

@@ -20,7 +20,12 @@ from typing import Any
 from .files import write_text
 
 
-def write_results(path: str | os.PathLike | None, data: Mapping[str, Any]) -> None:
+#: The key under which :func:`write_results` writes ``about`` (``smclab compare`` reads it).
+ABOUT_KEY = "_about"
+
+
+def write_results(path: str | os.PathLike | None, data: Mapping[str, Any],
+                  about: Mapping[str, Any] | None = None) -> None:
     """Write a notebook's key numbers to a JSON file, atomically.
 
     Every notebook declares ``results_path: str = ""``; the report runner sets
@@ -38,6 +43,13 @@ def write_results(path: str | os.PathLike | None, data: Mapping[str, Any]) -> No
         numbers (written as ``{"imag": ..., "real": ...}``), dataclass
         instances, and lists, tuples or mappings of these. NaN and
         infinities are written as ``null``, since JSON has no such values.
+    about : mapping, optional
+        The unit and meaning of results, which ``smclab compare`` shows
+        beside a changed number: ``{key: "unit"}`` or ``{key: {"unit": ...,
+        "meaning": ...}}``, a key being a result's path (``tracking.t_s``),
+        the path without list indices, or its last part (``t_s``), which
+        then describes that quantity wherever it appears. Written under
+        ``"_about"``; see :mod:`smclab.report.units` for the fallback.
 
     Returns
     -------
@@ -75,6 +87,12 @@ def write_results(path: str | os.PathLike | None, data: Mapping[str, Any]) -> No
         return
     if not isinstance(data, Mapping):
         raise TypeError(f"write_results: data must be a mapping of names to values, got {type(data).__name__}")
+    if about is not None:
+        if not isinstance(about, Mapping):
+            raise TypeError(f"write_results: about must be a mapping of result keys to units, got {type(about).__name__}")
+        if ABOUT_KEY in data:
+            raise TypeError(f"write_results: data has a key {ABOUT_KEY!r}, which is where `about` goes")
+        data = {**data, ABOUT_KEY: about}
     text = json.dumps(_to_json(data, "data"), indent=2, sort_keys=True, ensure_ascii=False, allow_nan=False)
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
