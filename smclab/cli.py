@@ -57,7 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--only", nargs="+", metavar="NAME", help="run only these notebooks (stem, file name or number)")
     rep.add_argument(
         "-p", "--parameter", nargs=2, metavar=("NAME", "VALUE"), action=_Assign, dest="overrides",
-        help="set a parameter; VALUE is typed as papermill does (8 -> int, 8.0 -> float, True, None, else str)",
+        help="set a parameter; VALUE is a YAML literal (8 int, 8.0 or 1e-3 float, true/True, null/None, "
+        "[1.0, 2.0] a list, else str); NAME may be NOTEBOOK:NAME (04:K) to set it in that notebook only",
     )
     rep.add_argument(
         "-r", "--raw-parameter", nargs=2, metavar=("NAME", "VALUE"), action=_Assign, const="raw",
@@ -144,7 +145,23 @@ def _requested_parameters(args, everything: list[Path], selected: list[Path]) ->
         for path, values in file_sections.items():
             sections.setdefault(path, {}).update(values)
     chosen = {p: v for p, v in sections.items() if p in selected}  # sections of others: not this run
-    return rp.resolve_parameters(selected, shared, chosen, dict(args.overrides or []))
+    overrides: dict = {}
+    targeted: dict[Path, dict] = {}
+    for name, value in args.overrides or []:
+        notebook, bare = rp.split_target(name, everything)
+        if notebook is None:
+            overrides[bare] = value
+        else:
+            targeted.setdefault(notebook, {})[bare] = value
+    return rp.resolve_parameters(selected, shared, chosen, overrides, targeted)
+
+
+def _check_out(out: Path, option: str = "--out") -> None:
+    """Refuse an output folder that is an existing file (before anything runs)."""
+    for folder in (out, *out.parents):
+        if folder.exists() and not folder.is_dir():
+            raise rp.ReportError(f"{option} {out}: {folder} is a file, not a folder; name a folder "
+                                 "(it is created if missing)")
 
 
 def _report(args) -> int:
@@ -154,6 +171,7 @@ def _report(args) -> int:
         return _list_params(rp.select_notebooks(everything, args.list_params) if args.list_params else selected)
     if not selected:
         raise rp.ReportError(f"no notebooks in {args.notebooks or _default_notebooks()}")
+    _check_out(args.out)
     parameters = _requested_parameters(args, everything, selected)
     print(f"smclab report: {len(selected)} notebook(s) into {args.out}/", flush=True)
     start = time.perf_counter()
@@ -192,6 +210,8 @@ def _refresh(args) -> int:
 
 
 def _compare(args) -> int:
+    if args.out is not None:
+        _check_out(args.out)
     comparison = rp.compare_runs(args.run_a, args.run_b, rtol=args.rtol, atol=args.atol)
     out = args.out if args.out is not None else comparison.b.folder / f"compare-{comparison.a.folder.name}"
     page = rp.write_comparison(comparison, out)

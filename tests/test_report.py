@@ -119,15 +119,130 @@ def test_check_value_rejects(type_name, value):
         rp.check_value("x", value, type_name)
 
 
-def test_yaml_exponent_without_a_dot_gets_a_hint():
-    with pytest.raises(rp.ParameterError, match=r"write 1\.0e-3"):
+def test_a_quoted_number_for_a_float_gets_a_hint():
+    with pytest.raises(rp.ParameterError, match=r"a number in quotes \(or given with -r\) is text"):
         rp.check_value("dt", "1e-3", "float")
 
 
-def test_cli_values_are_typed_like_papermill():
+def test_cli_values_are_yaml_literals():
     typed = [rp.parse_cli_value(s) for s in ("8", "-2", "8.0", "1e-3", "True", "False", "None", "sta", "")]
     assert typed == [8, -2, 8.0, 0.001, True, False, None, "sta", ""]
     assert [type(v) for v in typed[:3]] == [int, int, float]
+    more = ["true", "null", "~", "[-1.0, -1.5, 2e-1]", "[[1, 2], [3, 4.5]]", "{a: 1}", "'8'", '"x y"',
+            "yes", "off", "place", "a: b", "[unclosed", "1.0e+2", ".5"]
+    assert [rp.parse_cli_value(s) for s in more] == [
+        True, None, None, [-1.0, -1.5, 0.2], [[1, 2], [3, 4.5]], {"a": 1}, "8", "x y",
+        "yes", "off", "place", "a: b", "[unclosed", 100.0, 0.5]  # YAML 1.2: yes/off are words
+
+
+def test_a_parameter_file_reads_1e_3_as_a_number(tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("K: 1e-3\nok:\n  n: 4\n  label: yes\n")
+    shared, sections = rp.load_parameter_file(params, [OK])
+    assert shared == {"K": 0.001} and sections == {OK: {"n": 4, "label": "yes"}}
+
+
+# The real chapter notebooks' declarations (nothing executes: the request is refused, or
+# only resolved). 04 declares `poles: list[float] = [-1.0, -1.5, -2.0, -2.5]`; K is declared
+# by 00, 03 and 04 with three different help texts; 03's Ts_list is a sweep of any length.
+NB04 = NOTEBOOKS / "04_ismc_ball_beam.ipynb"
+
+
+def test_a_list_parameter_is_given_with_p(tmp_path):
+    args = cli._parser().parse_args(["report", "--only", "04", "-p", "poles", "[-1, -2, -3, -4.5]"])
+    everything = rp.find_notebooks(NOTEBOOKS)
+    resolved = cli._requested_parameters(args, everything, rp.select_notebooks(everything, args.only))
+    assert resolved == {NB04: {"poles": [-1, -2, -3, -4.5]}}
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"),
+    [
+        ("[-1.0, -2.0]", "parameter 'poles' of 04_ismc_ball_beam.ipynb must be a list of 4 elements, as its "
+                         "default [-1.0, -1.5, -2.0, -2.5], but got 2: [-1.0, -2.0]"),
+        ("[-1.0, -2.0, -3.0, x]", "parameter 'poles' of 04_ismc_ball_beam.ipynb is declared "
+                                  "`poles: list[float]`, but got [-1.0, -2.0, -3.0, 'x'] (list)"),
+        ("[[-1.0], [-2.0], [-3.0], [-4.0]]", "is declared `poles: list[float]`"),
+        ("-1.0", "is declared `poles: list[float]`, but got -1.0 (float)"),
+        ("[-1.0, -2.0", "a list is written [1.0, 2.0] in one argument"),
+    ],
+)
+def test_a_list_of_the_wrong_length_or_elements_is_refused_before_running(tmp_path, value, expected):
+    out = tmp_path / "r"
+    code, stdout, err = run_cli("report", "--only", "04", "-p", "poles", value, "--out", out)
+    assert code == cli.EXIT_USAGE
+    assert expected in err
+    assert not out.exists() and "notebook(s) into" not in stdout
+
+
+def test_a_sweep_list_may_have_any_length_but_its_rows_keep_theirs():
+    nb03 = NOTEBOOKS / "03_sliding_mode_fundamentals.ipynb"
+    assert rp.resolve_parameters([nb03], overrides={"Ts_list": [0.001]})[nb03] == {"Ts_list": [0.001]}
+    with pytest.raises(rp.ParameterError, match=r"'portrait_x0' .*: element 1 must be a list of 2 elements"):
+        rp.resolve_parameters([nb03], overrides={"portrait_x0": [[1.0, 0.0], [1.0, 0.0, 0.0]]})
+    with pytest.raises(rp.ParameterError, match=r"'sta_k' .* must be a list of 2 elements"):
+        rp.resolve_parameters([nb03], overrides={"sta_k": [1.0, 1.1, 1.2]})
+
+
+def test_free_length_lists_name_real_list_parameters():
+    """The table of sweep lists names parameters that exist, are lists, and in that notebook."""
+    for stem, names in rp.FREE_LENGTH.items():
+        declared = rp.notebook_parameters(NOTEBOOKS / f"{stem}.ipynb")
+        for name in names:
+            assert declared[name]["inferred_type_name"].startswith("list"), (stem, name)
+
+
+def test_a_p_that_means_different_things_in_several_notebooks_needs_a_prefix(tmp_path):
+    out = tmp_path / "r"
+    code, stdout, err = run_cli("report", "-p", "K", "8.0", "--out", out)
+    assert code == cli.EXIT_USAGE and not out.exists()
+    assert "-p K reaches 3 notebooks, where 'K' means different things:" in err
+    for line in ("  00_template.ipynb: K: float  # switching gain; must exceed the disturbance bound D",
+                 "  04_ismc_ball_beam.ipynb: K: float  # switching gain of the pole-placed ISMC"):
+        assert line in err
+    assert "03_sliding_mode_fundamentals.ipynb: K: float" in err
+    assert "name the notebook (for example -p 04:K 8.0) or choose one with --only" in err
+
+
+def test_a_notebook_prefix_sets_the_parameter_there_only():
+    everything = rp.find_notebooks(NOTEBOOKS)
+    args = cli._parser().parse_args(["report", "-p", "04:K", "8", "-p", "00:K", "3.0"])
+    resolved = cli._requested_parameters(args, everything, everything)
+    assert {p.stem: v for p, v in resolved.items() if v} == {"00_template": {"K": 3.0}, "04_ismc_ball_beam": {"K": 8.0}}
+    assert type(resolved[NB04]["K"]) is float
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["-p", "99:K", "8"], "-p 99:K: '99' names no notebook of this run"),
+        (["--only", "00", "-p", "04:K", "8"], "04_ismc_ball_beam.ipynb is not among the notebooks of this run"),
+        (["--only", "00", "-p", "00:poles", "[1]"], "unknown parameter 'poles' for 00_template.ipynb"),
+    ],
+)
+def test_a_bad_prefix_is_refused(tmp_path, args, expected):
+    code, _, err = run_cli("report", *args, "--out", tmp_path / "r")
+    assert code == cli.EXIT_USAGE and expected in err
+
+
+def test_a_p_that_means_the_same_everywhere_needs_no_prefix(tmp_path):
+    # results_path is declared as `results_path: str = ""` by ok and fails, with the same help
+    resolved = rp.resolve_parameters([OK, FAILS], overrides={"results_path": "x.json"})
+    assert resolved == {OK: {"results_path": "x.json"}, FAILS: {"results_path": "x.json"}}
+
+
+@pytest.mark.parametrize("command", ["report", "compare"])
+def test_out_naming_a_file_is_a_clear_error(tmp_path, command):
+    file = tmp_path / "taken"
+    file.write_text("not a folder")
+    before = ["report", "--notebooks", FIXTURES, "--only", "ok"] if command == "report" else [
+        "compare", ROOT / "tests" / "fixtures" / "compare" / "a", ROOT / "tests" / "fixtures" / "compare" / "b"]
+    for out in (file, file / "sub"):
+        code, stdout, err = run_cli(*before, "--out", out)
+        assert code == cli.EXIT_USAGE, err
+        assert f"smclab {command}: error: --out {out}: {file} is a file, not a folder" in err
+        assert "Traceback" not in err and "notebook(s) into" not in stdout
+    assert file.read_text() == "not a folder"
 
 
 def test_parameter_file_sections_and_precedence(tmp_path):

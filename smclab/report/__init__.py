@@ -53,13 +53,17 @@ from .notebooks import TEMPLATE_PREFIX, find_notebooks, select_notebooks
 from .pages import MATHJAX_DIR, MATHJAX_URL
 from .parameters import (
     RESULTS_PARAMETER,
+    FREE_LENGTH,
+    check_shape,
     check_value,
     format_parameter_table,
     lint_parameters,
     load_parameter_file,
     notebook_parameters,
     parse_cli_value,
+    read_yaml,
     resolve_parameters,
+    split_target,
 )
 from .refresh import refresh_notebook
 from .results import write_results
@@ -76,6 +80,9 @@ __all__ = [
     "parse_cli_value",
     "load_parameter_file",
     "check_value",
+    "check_shape",
+    "split_target",
+    "read_yaml",
     "resolve_parameters",
     "run_notebook",
     "run_report",

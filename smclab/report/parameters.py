@@ -128,11 +128,60 @@ def format_parameter_table(params: Mapping[str, Mapping[str, str]]) -> str:
     ).rstrip()
 
 
-def parse_cli_value(text: str) -> Any:
-    """Type a ``-p NAME VALUE`` value the way papermill's command line does.
+def _yaml_loader():
+    """PyYAML's safe loader with YAML 1.2's numbers and booleans.
 
-    ``True``/``False``/``None`` become those constants, then an ``int`` is
-    tried, then a ``float``; anything else stays a ``str``.
+    PyYAML follows YAML 1.1, which reads ``1e-3`` as a string and ``yes``,
+    ``no``, ``on``, ``off`` as booleans. Here a float is any decimal number
+    with an optional exponent (``1e-3``, ``.5``, ``-2.0E+1``), and only
+    ``true``/``false`` (any case) are booleans, as in YAML 1.2.
+    """
+    import re
+
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    Loader.yaml_implicit_resolvers = {
+        first: [(tag, regexp) for tag, regexp in resolvers
+                if tag not in ("tag:yaml.org,2002:float", "tag:yaml.org,2002:bool")]
+        for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
+    Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^[-+]?(\.[0-9]+|[0-9]+\.[0-9]*|[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+|\.[0-9]+[eE][-+]?[0-9]+)$"
+                   r"|^[-+]?\.(inf|Inf|INF)$|^\.(nan|NaN|NAN)$"),
+        list("-+0123456789."),
+    )
+    Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:bool", re.compile(r"^(true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+    )
+    return Loader
+
+
+def read_yaml(text: str) -> Any:
+    """Read `text` as YAML with YAML 1.2's numbers and booleans (see :func:`_yaml_loader`).
+
+    Raises
+    ------
+    yaml.YAMLError
+        If `text` is not YAML.
+    """
+    import yaml
+
+    return yaml.load(text, Loader=_yaml_loader())  # noqa: S506 -- a SafeLoader subclass
+
+
+def parse_cli_value(text: str) -> Any:
+    """Type a ``-p NAME VALUE`` value: a YAML literal, as a value in a ``-f`` file.
+
+    Numbers (``8`` an int, ``8.0`` and ``1e-3`` floats), ``true``/``false``
+    and Python's ``True``/``False``, ``null`` and ``None``, lists
+    (``[-1.0, -2.0]``), mappings (``{a: 1}``) and quoted strings are read
+    as YAML 1.2 reads them (``yes`` and ``off`` are words, not booleans);
+    anything else (``sta``, ``a: b``), or text that is not valid YAML,
+    stays the ``str`` typed.
 
     Parameters
     ----------
@@ -141,23 +190,34 @@ def parse_cli_value(text: str) -> Any:
 
     Returns
     -------
-    bool or None or int or float or str
+    bool or None or int or float or str or list or dict
 
     Examples
     --------
-    >>> [parse_cli_value(s) for s in ("8", "8.0", "1e-3", "True", "None", "sta")]
-    [8, 8.0, 0.001, True, None, 'sta']
+    >>> [parse_cli_value(s) for s in ("8", "8.0", "1e-3", "True", "null", "None", "sta", "yes")]
+    [8, 8.0, 0.001, True, None, None, 'sta', 'yes']
+    >>> parse_cli_value("[-1.0, -1.5, 2e-1]"), parse_cli_value("'8'")
+    ([-1.0, -1.5, 0.2], '8')
     """
+    import yaml
+
     if text in ("True", "False"):
         return text == "True"
     if text == "None":
         return None
-    for convert in (int, float):
-        try:
-            return convert(text)
-        except ValueError:
-            pass
-    return text
+    try:
+        value = read_yaml(text)
+    except yaml.YAMLError:
+        return text
+    # A bare word stays as typed (YAML would drop a trailing comment or read `~` as null).
+    if value is None and text.strip() not in ("null", "Null", "NULL", "~"):
+        return text
+    if isinstance(value, str) and not text.lstrip().startswith(("'", '"')):
+        return text
+    # Only flow style makes a list or a mapping: `a: b` or `- x` is the text typed.
+    if isinstance(value, (list, dict)) and not text.lstrip().startswith(("[", "{")):
+        return text
+    return value
 
 
 def load_parameter_file(path: str | os.PathLike, notebooks: Sequence[Path]) -> tuple[dict, dict[Path, dict]]:
@@ -196,7 +256,7 @@ def load_parameter_file(path: str | os.PathLike, notebooks: Sequence[Path]) -> t
 
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = read_yaml(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ReportError(f"parameter file {path} does not exist") from None
     except yaml.YAMLError as exc:
@@ -306,10 +366,91 @@ def check_value(name: str, value: Any, type_name: str, notebook: str = "the note
         f"but got {value!r} ({type(value).__name__})"
     )
     if isinstance(value, str) and type_name in ("float", "int") and _looks_numeric(value):
-        message += "; YAML reads a number like 1e-3 as a string: write 1.0e-3"
+        message += "; a number in quotes (or given with -r) is text: write it without quotes"
     elif type_name == "str" and not isinstance(value, str):
-        message += "; -p types numbers and True/False/None, use -r NAME VALUE to pass the text as a str"
+        message += "; -p reads VALUE as YAML (numbers, true/false, null, lists), use -r NAME VALUE to pass the text as a str"
+    elif isinstance(value, str) and value.lstrip().startswith("["):
+        message += "; a list is written [1.0, 2.0] in one argument (quote it for the shell)"
     raise ParameterError(message)
+
+
+#: List parameters whose length is the user's to choose (sweeps: one run, row or figure
+#: per element); every other list parameter must keep the length of its declared default
+#: (poles, weights, gain pairs, ranges), so that a wrong length is refused before the
+#: notebook runs rather than failing inside it. Keyed by notebook stem.
+FREE_LENGTH: dict[str, frozenset] = {
+    "03_sliding_mode_fundamentals": frozenset({"ssta_k", "ssta_mu", "portrait_x0", "ft_s_floors", "Ts_list"}),
+    "04_ismc_ball_beam": frozenset({"mass_factors"}),
+    "05_comparative_study": frozenset({"u_max_sweep"}),
+    "06_future_directions": frozenset({"mus", "lipschitz_factors", "u_limits", "alphas"}),
+}
+
+
+def _literal(text: str) -> Any:
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+        return None
+
+
+def check_shape(name: str, value: Any, default: str, notebook: str = "the notebook", free_length: bool = False) -> None:
+    """Check a list value against the shape of the parameter's declared default.
+
+    A list must have as many elements as the default (unless `free_length`),
+    and where the default's elements are lists of one length, each element
+    must have that length too; a number where the default has a list, or a
+    list where it has a number, is refused. Values that are not lists, and
+    defaults that are not list literals, pass.
+
+    Parameters
+    ----------
+    name : str
+        The parameter.
+    value : object
+        The value requested.
+    default : str
+        The default's text, as :func:`notebook_parameters` gives it.
+    notebook : str, optional
+        The notebook's name, for the message.
+    free_length : bool, optional
+        Whether the list's own length is free (:data:`FREE_LENGTH`).
+
+    Raises
+    ------
+    ParameterError
+        Naming the parameter, the value and the default.
+
+    Examples
+    --------
+    >>> check_shape("poles", [-1.0, -2.0], "[-1.0, -1.5, -2.0, -2.5]")
+    Traceback (most recent call last):
+    ...
+    smclab.report.errors.ParameterError: parameter 'poles' of the notebook must be a list of 4 elements, as its default [-1.0, -1.5, -2.0, -2.5], but got 2: [-1.0, -2.0]
+    """
+    reference = _literal(default)
+    if not isinstance(value, (list, tuple)) or not isinstance(reference, (list, tuple)):
+        return
+    shown = f"{list(value)!r}"
+    if not free_length and len(value) != len(reference):
+        raise ParameterError(
+            f"parameter {name!r} of {notebook} must be a list of {len(reference)} elements, as its default "
+            f"{default}, but got {len(value)}: {shown}"
+        )
+    lengths = {len(r) if isinstance(r, (list, tuple)) else None for r in reference}
+    if len(lengths) != 1 or not reference:
+        return
+    (inner,) = lengths
+    for i, element in enumerate(value):
+        if inner is None and isinstance(element, (list, tuple)):
+            raise ParameterError(
+                f"parameter {name!r} of {notebook}: element {i} is the list {element!r}, but the default "
+                f"{default} holds numbers"
+            )
+        if inner is not None and (not isinstance(element, (list, tuple)) or len(element) != inner):
+            raise ParameterError(
+                f"parameter {name!r} of {notebook}: element {i} must be a list of {inner} elements, as in "
+                f"the default {default}, but is {element!r}"
+            )
 
 
 def _looks_numeric(text: str) -> bool:
@@ -330,19 +471,56 @@ def _unknown_message(name: str, notebooks: Sequence[Path], declared: Mapping[Pat
     return f"unknown parameter {name!r} for {where}{hint}. Valid parameters:\n{tables}"
 
 
+def split_target(name: str, notebooks: Sequence[Path]) -> tuple[Path | None, str]:
+    """Split ``-p``'s ``NOTEBOOK:NAME`` (``04:K``) into the notebook and the name.
+
+    A name without ``:`` targets no one notebook: ``(None, name)``.
+
+    Raises
+    ------
+    ParameterError
+        If the part before ``:`` names none of `notebooks`.
+    """
+    prefix, colon, rest = name.partition(":")
+    if not colon:
+        return None, name
+    notebook = match_notebook(prefix, notebooks)
+    if notebook is None:
+        names = ", ".join(p.stem for p in notebooks)
+        raise ParameterError(
+            f"-p {name}: {prefix!r} names no notebook of this run (write NOTEBOOK:NAME with one of {names})"
+        )
+    return notebook, rest
+
+
+def _ambiguous_message(name: str, value: Any, reached: Sequence[Path], declared: Mapping[Path, Mapping]) -> str:
+    meanings = "\n".join(f"  {p.name}: {name}: {declared[p][name]['inferred_type_name']}  # {declared[p][name]['help']}"
+                          for p in reached)
+    number = reached[-1].stem.partition("_")[0]
+    return (
+        f"-p {name} reaches {len(reached)} notebooks, where {name!r} means different things:\n{meanings}\n"
+        f"name the notebook (for example -p {number}:{name} {value!r}) or choose one with --only"
+    )
+
+
 def resolve_parameters(
     notebooks: Sequence[Path],
     shared: Mapping[str, Any] | None = None,
     sections: Mapping[Path, Mapping[str, Any]] | None = None,
     overrides: Mapping[str, Any] | None = None,
+    targeted: Mapping[Path, Mapping[str, Any]] | None = None,
 ) -> dict[Path, dict[str, Any]]:
     """Work out, and check, the parameters each notebook will run with.
 
     Precedence, lowest first: `shared` (top level of ``-f`` files), the
-    notebook's section in `sections`, `overrides` (``-p``/``-r``). A shared
-    or override name is passed only to the notebooks that declare it, and
-    must be declared by at least one of them; a section name must be
-    declared by its notebook.
+    notebook's section in `sections`, `overrides` (``-p``/``-r``),
+    `targeted` (``-p NOTEBOOK:NAME``). A shared or override name is passed
+    only to the notebooks that declare it, and must be declared by at least
+    one of them; a section or targeted name must be declared by its
+    notebook. An override that reaches several notebooks whose declarations
+    of it differ (in type or help: ``K`` is a switching gain in one chapter
+    and another gain in the next) is refused: name the notebook
+    (``-p 04:K 8.0``) or select it with ``--only``.
 
     Parameters
     ----------
@@ -350,7 +528,7 @@ def resolve_parameters(
         The notebooks about to run.
     shared, overrides : mapping, optional
         ``{name: value}`` for all notebooks.
-    sections : mapping, optional
+    sections, targeted : mapping, optional
         ``{notebook path: {name: value}}``.
 
     Returns
@@ -364,29 +542,43 @@ def resolve_parameters(
     ------
     ParameterError
         Listing every unknown name (with the valid parameters, their types,
-        defaults and help) and every value of the wrong type.
+        defaults and help), every value of the wrong type or shape
+        (:func:`check_value`, :func:`check_shape`) and every ambiguous
+        override.
     """
     shared, sections, overrides = dict(shared or {}), dict(sections or {}), dict(overrides or {})
+    targeted = {p: dict(v) for p, v in (targeted or {}).items()}
     declared = {p: notebook_parameters(p) for p in notebooks}
     problems: list[str] = []
     for name in {**shared, **overrides}:
         if not any(name in declared[p] for p in notebooks):
             problems.append(_unknown_message(name, notebooks, declared))
+    for name, value in overrides.items():
+        reached = [p for p in notebooks if name in declared[p]]
+        meanings = {(declared[p][name]["inferred_type_name"], declared[p][name]["help"]) for p in reached}
+        if len(meanings) > 1:
+            problems.append(_ambiguous_message(name, value, reached, declared))
+    for p in targeted:
+        if p not in declared:
+            problems.append(f"-p {p.stem}:...: {p.name} is not among the notebooks of this run (see --only)")
     resolved: dict[Path, dict[str, Any]] = {}
     for p in notebooks:
-        section = dict(sections.get(p, {}))
-        for name in section:
+        section, aimed = dict(sections.get(p, {})), targeted.get(p, {})
+        for name in [*section, *aimed]:
             if name not in declared[p]:
                 problems.append(_unknown_message(name, [p], declared))
         chosen = {
             **{k: v for k, v in shared.items() if k in declared[p]},
             **{k: v for k, v in section.items() if k in declared[p]},
             **{k: v for k, v in overrides.items() if k in declared[p]},
+            **{k: v for k, v in aimed.items() if k in declared[p]},
         }
         for name, value in chosen.items():
             type_name = declared[p][name]["inferred_type_name"]
             try:
                 check_value(name, value, type_name, p.name)
+                check_shape(name, value, declared[p][name]["default"], p.name,
+                            free_length=name in FREE_LENGTH.get(p.stem, ()))
             except ParameterError as exc:
                 problems.append(str(exc))
             # `-p K 8` for `K: float`: the notebook should see 8.0, as with the default.
