@@ -35,6 +35,7 @@ Its rooms, one job each:
 :mod:`.index`         the contents page and ``index.json``
 :mod:`.refresh`       re-executing notebooks in place (``smclab refresh``)
 :mod:`.compare`       what changed between two report runs (``smclab compare``)
+:mod:`.units`         the units and meanings compare shows where a notebook gives none
 :mod:`.files`         atomic writes; :mod:`.errors` the request's errors
 ====================  =========================================================
 
