@@ -123,3 +123,27 @@ def test_every_python_block_runs_and_prints_what_its_comments_say(tmp_path):
                                  timeout=300)
         assert process.returncode == 0, process.stderr
         assert process.stdout.splitlines() == expected
+
+
+def test_the_book_pages_parameter_examples_are_real(tmp_path):
+    """docs/book.md's -p and -f gains.yaml examples name parameters the notebooks declare, with
+    values of the right type and shape (resolved as `smclab report` would, nothing executed)."""
+    from smclab import cli
+    from smclab import report as rp
+
+    book = (ROOT / "docs" / "book.md").read_text(encoding="utf-8")
+    block = next(b for b in re.findall(r"^```bash\n(.*?)^```", book, flags=re.M | re.S) if "-f gains.yaml" in b)
+    lines = block.splitlines()
+    first = next(line for line in lines if "-f gains.yaml" in line)
+    column = first.index("# gains.yaml:") + len("# gains.yaml:  ")
+    yaml_text = "\n".join(line[column:] for line in lines[lines.index(first):])
+    (tmp_path / "gains.yaml").write_text(yaml_text + "\n")
+    everything = rp.find_notebooks(ROOT / "notebooks")
+    for line in lines:
+        argv = shlex.split(line.split("#")[0].replace("gains.yaml", str(tmp_path / "gains.yaml")))
+        if not argv:
+            continue  # a line of the comment that spells gains.yaml
+        args = cli._parser().parse_args(argv[3:])
+        selected = rp.select_notebooks(everything, args.only)
+        resolved = cli._requested_parameters(args, everything, selected)
+        assert any(resolved.values()), line
