@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# The unit tests that execute no notebook, on Python 3.12 and 3.13 (pyenv's, on the CI
+# machine). The committed outputs are made, and nbval runs, on the README's Python (3.11):
+# here nbval is off, and so is every test that starts a kernel (the report runner's tests,
+# the chapters' short report runs, the README's commands), since those check printed text
+# made on 3.11.
+#
+#   .ci/other_pythons.sh WORK      WORK: a folder for the venvs, caches and logs
+#
+# For each version: a fresh venv, `pip install -r environment.txt` (a pin that does not
+# install on that version fails the run, and pip's message says which), then pytest over
+# tests/ and smclab/ (doctests included). Exit status: 0 if both pass, else 1.
+set -uo pipefail
+
+work="${1:?usage: .ci/other_pythons.sh WORK_FOLDER}"
+mkdir -p "$work"
+work="$(cd "$work" && pwd)"
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+start_all=$SECONDS
+
+# Deselects what starts a kernel: by module, by fixture (the chapters' quick_run, compare's
+# template_runs), and one test by name (test_chapter3 calls the report runner itself).
+cat > "$work/no_notebooks.py" <<'EOF'
+import pytest
+
+MODULES = {"test_report.py", "test_report_contents.py", "test_readme.py"}
+FIXTURES = {"quick_run", "quick_results", "template_runs"}
+NAMES = {"test_notebook_writes_the_promised_results"}
+
+
+def pytest_collection_modifyitems(config, items):
+    keep, drop = [], []
+    for item in items:
+        starts_kernel = (item.path.name in MODULES or bool(FIXTURES & set(getattr(item, "fixturenames", ())))
+                         or getattr(item, "originalname", None) in NAMES)
+        (drop if starts_kernel else keep).append(item)
+    if drop:
+        config.hook.pytest_deselected(items=drop)
+        items[:] = keep
+EOF
+
+status=0
+for version in 3.12 3.13; do
+    python=$(ls -d /root/.pyenv/versions/"$version".*/bin/python 2>/dev/null | sort -V | tail -n 1)
+    if [[ -z "$python" ]]; then
+        echo "::: python $version: not installed under /root/.pyenv/versions"; status=1; continue
+    fi
+    venv="$work/venv-$version" start=$SECONDS
+    echo "::: python $version ($python)"
+    rm -rf "$venv"
+    "$python" -m venv "$venv" || { status=1; continue; }
+    if ! "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r environment.txt \
+            > "$work/pip-$version.log" 2>&1; then
+        echo "::: python $version: pip install -r environment.txt failed:"; grep -v "^WARNING: Location" "$work/pip-$version.log" | tail -n 20
+        status=1; continue
+    fi
+    echo "::: python $version: installed in $((SECONDS - start)) s"
+    # addopts replaced: the same options without nbval; the plugin above deselects the rest.
+    if ! PYTHONPATH="$work" SMCLAB_CACHE="$work/cache-$version" MPLBACKEND=Agg \
+            "$venv/bin/python" -m pytest -q -p no:cacheprovider -p no_notebooks -p no:nbval \
+            -o addopts="-ra --doctest-modules" tests smclab; then
+        status=1
+    fi
+    echo "::: python $version: $((SECONDS - start)) s"
+done
+echo "::: other pythons: $((SECONDS - start_all)) s, status $status"
+exit $status
