@@ -35,6 +35,7 @@ Its rooms, one job each:
 :mod:`.index`         the contents page and ``index.json``
 :mod:`.refresh`       re-executing notebooks in place (``smclab refresh``)
 :mod:`.compare`       what changed between two report runs (``smclab compare``)
+:mod:`.units`         the units and meanings compare shows where a notebook gives none
 :mod:`.files`         atomic writes; :mod:`.errors` the request's errors
 ====================  =========================================================
 
@@ -53,13 +54,17 @@ from .notebooks import TEMPLATE_PREFIX, find_notebooks, select_notebooks
 from .pages import MATHJAX_DIR, MATHJAX_URL
 from .parameters import (
     RESULTS_PARAMETER,
+    FREE_LENGTH,
+    check_shape,
     check_value,
     format_parameter_table,
     lint_parameters,
     load_parameter_file,
     notebook_parameters,
     parse_cli_value,
+    read_yaml,
     resolve_parameters,
+    split_target,
 )
 from .refresh import refresh_notebook
 from .results import write_results
@@ -76,6 +81,9 @@ __all__ = [
     "parse_cli_value",
     "load_parameter_file",
     "check_value",
+    "check_shape",
+    "split_target",
+    "read_yaml",
     "resolve_parameters",
     "run_notebook",
     "run_report",
