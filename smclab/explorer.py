@@ -29,6 +29,18 @@ __all__ = ["Explorer", "Placeholder", "explore"]
 
 _TS_CHOICES = (0.5e-3, 1e-3, 2e-3, 5e-3)
 
+#: The notebook whose parameters the sliders can be handed to, and the parameter each
+#: (law, gain) or loop setting sets there; what has none is listed as such.
+REPORT_NOTEBOOK = "05"
+_GAIN_PARAMETERS = {
+    ("FOSMC", "K"): "K_fosmc_override",
+    ("STA", "k1"): "sta_k1_override",
+    ("STA", "k3"): "sta_k3_override",
+    ("ISMC", "K"): "K_ismc_override",
+    ("FTSMC", "K"): "K_ftsmc_override",
+}
+_LOOP_PARAMETERS = {"Ts": "Ts_sim", "d_offset": "d_offset", "d_amplitude": "d_amplitude"}
+
 
 def _gain_entries(arguments):
     """``[(label, argument, index or None, value)]`` for every number of the law's gains that a
@@ -118,6 +130,7 @@ class Explorer:
         )
         self.gain_box = w.VBox()
         self.metrics = w.HTML()
+        self.command = w.HTML()
         self.figure = w.Output(layout=w.Layout(width="470px", min_width="470px"))
         for control in (self.Ts, self.d_amplitude, self.d_offset, self.u_max, self.r0):
             control.observe(self._changed, names="value")
@@ -135,6 +148,7 @@ class Explorer:
                 self.u_max,
                 self.r0,
                 self.metrics,
+                self.command,
             ],
             layout=w.Layout(width="380px", min_width="380px"),
         )
@@ -209,6 +223,54 @@ class Explorer:
             backend="numba",
         )
 
+    def report_parameters(self):
+        """The sliders as parameters of notebook 05, and what they cannot say.
+
+        Returns
+        -------
+        parameters : dict
+            Parameter name -> value, for the settings that notebook 05 declares.
+        unsaid : list of str
+            The settings that differ from the notebook's own and have no parameter there.
+        """
+        law = self.law_menu.value
+        row = _gain_entries(self.rows[law].law_arguments())
+        parameters, unsaid = {}, []
+        for (label, _, _, start), s in zip(row, self.gain_sliders):
+            name = _GAIN_PARAMETERS.get((law, label))
+            if name is not None:
+                parameters[name] = float(s.value)
+            elif not np.isclose(s.value, start, rtol=1e-9):
+                unsaid.append(f"{law} {label} = {s.value:.4g}")
+        for setting, name in _LOOP_PARAMETERS.items():
+            parameters[name] = float(getattr(self, setting).value)
+        if self.u_max.value:
+            unsaid.append(f"|u| <= {self.u_max.value:g} (05's u_max bounds the twin only)")
+        if not np.isclose(self.r0.value, self.x0[0]):
+            unsaid.append(f"r(0) = {self.r0.value:g} m (05 starts at start_margin inside L)")
+        return parameters, unsaid
+
+    def report_command(self):
+        """The sliders as a ready ``smclab report`` command and as a ``-f`` YAML file.
+
+        Returns
+        -------
+        command : str
+            ``python -m smclab report --only 05 -p NAME VALUE ...``.
+        yaml : str
+            The same parameters as a YAML section of notebook 05, with the settings
+            that have no parameter there as comments.
+        """
+        parameters, unsaid = self.report_parameters()
+        command = " ".join(
+            ["python -m smclab report", f"--only {REPORT_NOTEBOOK}"]
+            + [f"-p {name} {value:.6g}" for name, value in parameters.items()]
+        )
+        lines = [f"{REPORT_NOTEBOOK}_comparative_study:"]
+        lines += [f"  {name}: {value:.6g}" for name, value in parameters.items()]
+        lines += [f"# no parameter of {REPORT_NOTEBOOK} for: {text}" for text in unsaid]
+        return command, "\n".join(lines) + "\n"
+
     def update(self):
         """Simulate and redraw."""
         import matplotlib.pyplot as plt
@@ -216,6 +278,7 @@ class Explorer:
 
         res = self.result = self.simulate()
         self.metrics.value = _metrics_html(res)
+        self.command.value = _command_html(*self.report_command())
         fig = _figure(res)
         with self.figure:
             self.figure.clear_output(wait=True)
@@ -300,6 +363,17 @@ def _metrics_html(res):
         f"<tr><td>{k}</td><td style='text-align:right'>{v}</td></tr>" for k, v in rows.items()
     )
     return f"<table>{cells}</table>"
+
+
+def _command_html(command, yaml):
+    """The report command and its YAML, to copy, under the metrics."""
+    import html
+
+    return (
+        "<details><summary>these settings as a report run</summary>"
+        f"<pre style='white-space:pre-wrap;font-size:11px'>{html.escape(command)}</pre>"
+        f"<pre style='font-size:11px'>{html.escape(yaml)}</pre></details>"
+    )
 
 
 def _figure(res):

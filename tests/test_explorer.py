@@ -68,3 +68,33 @@ def test_a_kernel_without_frontend_gets_a_line_not_widgets(monkeypatch):
         InteractiveShell.clear_instance()
     assert isinstance(shown, explorer.Placeholder)
     assert repr(shown) == "<smclab explorer (STA): live in JupyterLab only>"
+
+
+def test_the_sliders_become_a_report_command_that_notebook_05_accepts():
+    """The command and YAML name parameters notebook 05 declares, with the sliders' values;
+    what 05 cannot say (a surface gain moved) is listed, not dropped silently."""
+    import shlex
+    from pathlib import Path
+
+    import yaml
+
+    from smclab import report as rp
+    from smclab.report.parameters import check_value, parse_cli_value
+
+    ex = explore("STA").explorer
+    ex.gain_sliders[3].value = 50.0                      # k1 of (5.21)
+    ex.gain_sliders[0].value = 70.0                      # c1: no parameter in 05
+    ex.d_offset.value = 0.3
+    command, text = ex.report_command()
+    words = shlex.split(command)
+    assert words[:6] == ["python", "-m", "smclab", "report", "--only", "05"]
+    given = {words[i + 1]: parse_cli_value(words[i + 2]) for i in range(6, len(words), 3)}
+    assert all(words[i] == "-p" for i in range(6, len(words), 3))
+    assert given["sta_k1_override"] == 50 and given["d_offset"] == 0.3
+    section = yaml.safe_load(text)["05_comparative_study"]
+    assert section == pytest.approx(given) and section["Ts_sim"] == 1e-3
+    assert "# no parameter of 05 for: STA c1 = 70" in text
+    nb = Path(__file__).resolve().parents[1] / "notebooks" / "05_comparative_study.ipynb"
+    declared = rp.notebook_parameters(nb)
+    for name, value in given.items():                    # declared there, with its type
+        check_value(name, value, declared[name]["inferred_type_name"], nb.name)
