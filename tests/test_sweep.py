@@ -157,6 +157,22 @@ def test_empty_axes_and_missing_draw_settings_are_errors():
         small(draws={"K": ("uniform", 1.0, 2.0)})
 
 
+def test_a_noisy_sensor_is_refused_since_its_runs_would_depend_on_the_chunking():
+    """GaussianNoise draws by a run's position in its batch: the same runs in chunks of
+    another size would see other noise (shown here with simulate itself), so a sweep
+    refuses it rather than give results that depend on chunk_size."""
+    from smclab.sensors import GaussianNoise, Quantizer
+
+    noise = GaussianNoise(1e-3, index=0, seed=3)
+    x0 = np.tile(np.array([[0.3], [0.0], [0.0], [0.0]]), 2)
+    pair = smclab.simulate(smclab.BallBeam(), fosmc(), x0, 0.05, sensor=noise)
+    alone = smclab.simulate(smclab.BallBeam(), fosmc(), x0[:, 1], 0.05, sensor=noise)
+    assert not np.array_equal(pair.u[1], alone.u)          # the second run, alone: other noise
+    for sensor in (noise, Quantizer(1e-3) >> noise):
+        with pytest.raises(ValueError, match="GaussianNoise.*chunk size"):
+            small(sensor=sensor)
+
+
 # -- nothing lost -------------------------------------------------------------------------
 def test_a_store_of_another_sweep_is_refused(tmp_path, reference):
     path = tmp_path / "s.zarr"

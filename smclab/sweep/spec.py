@@ -518,6 +518,21 @@ def _check_plant_and_law(plant, law):
         )
 
 
+def _check_sensor(sensor):
+    """A sweep's results must not depend on its chunking: refuse a sensor with noise."""
+    from ..sensors import Chain, GaussianNoise
+
+    stages = sensor.stages if isinstance(sensor, Chain) else (sensor,)
+    if any(isinstance(stage, GaussianNoise) for stage in stages):
+        raise ValueError(
+            "sweep: sensor = "
+            f"{sensor!r} adds GaussianNoise, which draws its noise for a whole batch by each "
+            "run's position in it, so a sweep's results would depend on its chunk size and "
+            "worker count; sweep without the noise stage (noise seeded per run is not "
+            "supported yet)"
+        )
+
+
 def _check_periods(t_final, Ts, grid, draw_list):
     """``(t_final, Ts, every sample period of the sweep)``, each a whole divisor of t_final."""
     t_final = validation.scalar(_OWNER, "t_final", t_final)
@@ -579,6 +594,7 @@ def make_spec(
         Naming the argument, its value and the rule it breaks.
     """
     _check_plant_and_law(plant, law)
+    _check_sensor(sensor)
     grid = dict(grid or {})
     draws = dict(draws or {})
     both = sorted(set(grid) & set(draws))
