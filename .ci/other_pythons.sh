@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The unit tests that execute no notebook, on Python 3.12 and 3.13 (pyenv's, on the CI
-# machine). The committed outputs are made, and nbval runs, on the README's Python (3.11):
+# machine), less the compiled backend's and the sweep engine's own suites (see MODULES). The committed outputs are made, and nbval runs, on the README's Python (3.11):
 # here nbval is off, and so is every test that starts a kernel (the report runner's tests,
 # the chapters' short report runs, the README's commands), since those check printed text
 # made on 3.11.
@@ -23,7 +23,12 @@ start_all=$SECONDS
 cat > "$work/no_notebooks.py" <<'EOF'
 import pytest
 
-MODULES = {"test_report.py", "test_report_contents.py", "test_readme.py"}
+MODULES = {"test_report.py", "test_report_contents.py", "test_readme.py",
+           # the compiled backend's and the sweep engine's own suites: numba compiling every
+           # loop kind again, and Dask clusters, on each version would take CI past its 20
+           # minutes; the compiled backend still runs here (test_law_kernels, test_signals,
+           # test_explorer), and both suites run on 3.11, on two CPUs
+           "test_compiled.py", "test_sweep.py"}
 FIXTURES = {"quick_run", "quick_results", "template_runs"}
 NAMES = {"test_notebook_writes_the_promised_results"}
 
