@@ -128,6 +128,7 @@ def run(n_gains=100, n_draws=100, t_final=5.0):
     import smclab
 
     from .chunk import run_chunk
+    from .engine import spec_arguments
     from .spec import make_spec
 
     plant, law, kwargs = _setup(n_gains, n_draws, t_final)
@@ -136,7 +137,7 @@ def run(n_gains=100, n_draws=100, t_final=5.0):
         plant, law, scheduler="synchronous", **{**kwargs, "grid": {"K": [50.0]}, "n_draws": 2}
     )  # compile once
     del ref
-    spec = make_spec(plant, law, **_spec_args(kwargs))
+    spec = make_spec(plant, law, **spec_arguments(**kwargs))
     yield (
         f"sweep: FOSMC on BallBeam, {n_gains} K x {n_draws} draws of m = {n} runs of "
         f"{t_final:g} s (Ts = 1 ms, a short horizon), {spec.n_chunks} chunks of "
@@ -204,25 +205,6 @@ def run(n_gains=100, n_draws=100, t_final=5.0):
 def _cpu(client):
     """CPU seconds used so far by the workers and by this process (scheduler, client)."""
     return sum(client.run(time.process_time).values()) + time.process_time()
-
-
-def _spec_args(kwargs):
-    args = dict(kwargs)
-    args.pop("progress")
-    return dict(
-        args,
-        Ts=args["Ts"],
-        substeps=1,
-        u_max=None,
-        disturbance=None,
-        sensor=None,
-        controller_model=None,
-        gamma_min=None,
-        divergence_bound=1e6,
-        backend="auto",
-        window=None,
-        chunk_size=args.get("chunk_size"),
-    )
 
 
 def main():

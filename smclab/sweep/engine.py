@@ -10,6 +10,7 @@ result to the store as it arrives, and returns the whole sweep as an
 from __future__ import annotations
 
 import contextlib
+import inspect
 import logging
 import os
 import uuid
@@ -258,6 +259,32 @@ def sweep(
     return to_dataset(spec, sink.read())
 
 
+#: The arguments of :func:`sweep` that say where and how it runs, not what it computes.
+ENGINE_ARGUMENTS = ("store", "client", "scheduler", "n_workers", "progress", "dashboard")
+
+
+def spec_arguments(**kwargs):
+    """A :func:`sweep` call's arguments for :func:`~smclab.sweep.spec.make_spec`.
+
+    Parameters
+    ----------
+    **kwargs
+        Keyword arguments of a :func:`sweep` call (without `plant` and `law`).
+
+    Returns
+    -------
+    dict
+        Every argument of :func:`sweep` that describes the runs, with `sweep`'s own
+        defaults for those not given, and none of :data:`ENGINE_ARGUMENTS`.
+    """
+    defaults = {
+        name: p.default
+        for name, p in inspect.signature(sweep).parameters.items()
+        if name not in ("plant", "law") and p.default is not inspect.Parameter.empty
+    }
+    return {k: v for k, v in {**defaults, **kwargs}.items() if k not in ENGINE_ARGUMENTS}
+
+
 def trajectories(plant, law, points, **kwargs):
     """The full responses of a few points of a sweep (which keeps only metrics).
 
@@ -279,27 +306,7 @@ def trajectories(plant, law, points, **kwargs):
     list of SimulationResult
         One single-run result per point, the run the sweep measured there.
     """
-    for name in ("store", "client", "scheduler", "n_workers", "progress", "dashboard"):
-        kwargs.pop(name, None)
-    args = dict(
-        grid=None,
-        draws=None,
-        n_draws=None,
-        seed=None,
-        Ts=1e-3,
-        substeps=1,
-        u_max=None,
-        disturbance=None,
-        sensor=None,
-        controller_model=None,
-        gamma_min=None,
-        divergence_bound=1e6,
-        backend="auto",
-        window=None,
-        chunk_size=None,
-    )
-    args.update(kwargs)
-    spec = make_spec(plant, law, **args)
+    spec = make_spec(plant, law, **spec_arguments(**kwargs))
     layout = spec.layout
     out = []
     for point in points:
