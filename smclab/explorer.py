@@ -131,7 +131,9 @@ class Explorer:
         self.gain_box = w.VBox()
         self.metrics = w.HTML()
         self.command = w.HTML()
-        self.figure = w.Output(layout=w.Layout(width="470px", min_width="470px"))
+        # an Image fed PNG bytes, not an Output captured with display(): a capture that no
+        # frontend routes (a console kernel, plain Python) would print the figure into the cell
+        self.figure = w.Image(format="png", layout=w.Layout(width="470px", min_width="470px"))
         for control in (self.Ts, self.d_amplitude, self.d_offset, self.u_max, self.r0):
             control.observe(self._changed, names="value")
         self.law_menu.observe(self._law_changed, names="value")
@@ -273,17 +275,18 @@ class Explorer:
 
     def update(self):
         """Simulate and redraw."""
+        import io
+
         import matplotlib.pyplot as plt
-        from IPython.display import display
 
         res = self.result = self.simulate()
         self.metrics.value = _metrics_html(res)
         self.command.value = _command_html(*self.report_command())
         fig = _figure(res)
-        with self.figure:
-            self.figure.clear_output(wait=True)
-            display(fig)
+        png = io.BytesIO()
+        fig.savefig(png, format="png")
         plt.close(fig)
+        self.figure.value = png.getvalue()
 
 
 def _box_class():

@@ -42,6 +42,20 @@ def test_the_sliders_are_the_laws_gains_and_the_run_is_simulate_with_them():
     assert "settling time" in ex.metrics.value
 
 
+def test_a_redraw_prints_nothing_outside_the_widget(capsys):
+    """Without a frontend that routes an Output capture (plain Python, a console kernel),
+    display() and clear_output() print the figure's repr and terminal escapes: none here."""
+    ex = explore("FOSMC").explorer
+    ex.gain_sliders[3].value = 2 * ex.gain_sliders[3].value
+    out = capsys.readouterr().out
+    assert out == "", repr(out)
+    before = bytes(ex.figure.value)
+    ex.gain_sliders[3].value = 2 * ex.gain_sliders[3].value
+    after = bytes(ex.figure.value)
+    assert before.startswith(b"\x89PNG") and after.startswith(b"\x89PNG")
+    assert after != before                               # the new run was drawn
+
+
 def test_choosing_another_law_rebuilds_the_sliders():
     ex = explore("FOSMC").explorer
     ex.law_menu.value = "ISMC"
