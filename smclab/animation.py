@@ -95,6 +95,9 @@ def ball_beam_frames(result, times, *, exaggerate=1.0, figsize=(9.0, 2.6), ball_
         Factor applied to the beam angle in the drawing (the angles of a
         sliding-mode run are often a few milliradians).
     figsize : (float, float)
+        Figure size (inches).
+    ball_radius : float, default 0.012
+        Drawing radius of the ball (m); a drawing size, not the rig's ball.
 
     Returns
     -------
@@ -155,9 +158,12 @@ def animate_ball_beam(
     exaggerate : float, default 1
         Factor applied to the beam angle in the drawing.
     figsize : (float, float)
+        Figure size (inches).
     dpi : int, default 60
         Resolution of the frames; with ``to_jshtml()`` each frame is one
         embedded PNG, so size grows with ``frames * dpi^2``.
+    ball_radius : float, default 0.012
+        Drawing radius of the ball (m), as in :func:`ball_beam_frames`.
     interval : float, optional
         Milliseconds between frames; default real time compressed to ~6 s.
 

@@ -34,6 +34,15 @@ def data_dir() -> Path:
     ``data/`` as ``smclab/_data``, found with :mod:`importlib.resources`);
     the repository's ``data/`` next to the package (an editable install,
     where ``data/`` stays at the top of the checkout).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    DataFileError
+        If ``$SMCLAB_DATA`` names no folder, or neither place holds the tables.
     """
     env = os.environ.get("SMCLAB_DATA")
     if env:
@@ -153,10 +162,20 @@ def _number(raw, path, line_no, col):
 def read_scenarios(name="scenarios.toml") -> dict:
     """Scenarios stated in the thesis' text (initial states, references, rig).
 
+    Parameters
+    ----------
+    name : str or path-like, default "scenarios.toml"
+        A TOML file inside ``data/`` (or a path).
+
     Returns
     -------
     dict
         ``{scenario name: {key: value}}`` as written in ``data/scenarios.toml``.
+
+    Raises
+    ------
+    DataFileError
+        If the file is missing or is not valid TOML.
     """
     path = _resolve(name)
     try:
@@ -167,7 +186,25 @@ def read_scenarios(name="scenarios.toml") -> dict:
 
 
 def scenario(name: str, file="scenarios.toml") -> dict:
-    """One scenario of :func:`read_scenarios`, with a clear error if absent."""
+    """One scenario of :func:`read_scenarios`, with a clear error if absent.
+
+    Parameters
+    ----------
+    name : str
+        The scenario's section in the file, e.g. ``"section_5_4"``.
+    file : str or path-like, default "scenarios.toml"
+        As `name` of :func:`read_scenarios`.
+
+    Returns
+    -------
+    dict
+        A copy of the scenario's keys and values.
+
+    Raises
+    ------
+    DataFileError
+        If the file has no such scenario (the message lists those it has).
+    """
     all_ = read_scenarios(file)
     if name not in all_:
         raise DataFileError(f"{_resolve(file)}: no scenario {name!r}; available: {sorted(all_)}")
@@ -188,6 +225,11 @@ ERRATUM_KINDS = {
 
 def errata(name="errata.toml") -> list:
     """The thesis' errata, gaps and disputed readings, from ``data/errata.toml``.
+
+    Parameters
+    ----------
+    name : str or path-like, default "errata.toml"
+        A TOML file inside ``data/`` (or a path) with ``[[erratum]]`` entries.
 
     Returns
     -------

@@ -131,8 +131,6 @@ class Explorer:
         self.gain_box = w.VBox()
         self.metrics = w.HTML()
         self.command = w.HTML()
-        # an Image fed PNG bytes, not an Output captured with display(): a capture that no
-        # frontend routes (a console kernel, plain Python) would print the figure into the cell
         self.figure = w.Image(format="png", layout=w.Layout(width="470px", min_width="470px"))
         for control in (self.Ts, self.d_amplitude, self.d_offset, self.u_max, self.r0):
             control.observe(self._changed, names="value")
@@ -274,7 +272,12 @@ class Explorer:
         return command, "\n".join(lines) + "\n"
 
     def update(self):
-        """Simulate and redraw."""
+        """Simulate and redraw.
+
+        The figure goes to the Image widget as PNG bytes rather than through
+        ``display()`` in an Output widget: a capture that no frontend routes (a
+        console kernel, plain Python) prints the figure into the cell instead.
+        """
         import io
 
         import matplotlib.pyplot as plt
@@ -302,7 +305,13 @@ def _box_class():
 
 
 class Placeholder:
-    """What :func:`explore` returns in a kernel that no frontend drives: one line of text."""
+    """What :func:`explore` returns in a kernel that no frontend drives: one line of text.
+
+    Parameters
+    ----------
+    law : str
+        The law the explorer would have opened on, named in the line.
+    """
 
     def __init__(self, law):
         self.law = law
@@ -327,6 +336,17 @@ def _without_frontend():
 
 def explore(law="ISMC", setting="simulation", t_final=None, x0=None, reference=None):
     """A live explorer of a law of Table 5.1 on the ball and beam (see :class:`Explorer`).
+
+    Parameters
+    ----------
+    law : {"FOSMC", "STA", "ISMC", "FTSMC"}, default "ISMC"
+        The law shown first; the dropdown switches between them.
+    setting : {"simulation", "implementation"}, default "simulation"
+        Which rows of Table 5.1 give the sliders' starting gains
+        (:func:`smclab.gains.table_5_1`).
+    t_final, x0, reference : optional
+        Horizon (s), initial state and ball set point (m); by default those of
+        the set-point scenario in ``data/scenarios.toml``.
 
     Returns
     -------

@@ -98,22 +98,76 @@ def _state(owner, x, needed):
 
 # -- the stages' arithmetic: arrays (all runs) or numbers (one run, compiled) ----------
 def quantize(value, step):
-    """`value` on the grid `step`: ``step * round(value / step)`` (:class:`Quantizer`)."""
+    """`value` on the grid `step`: ``step * round(value / step)`` (:class:`Quantizer`).
+
+    Parameters
+    ----------
+    value : float or ndarray
+        The reading.
+    step : float or ndarray
+        The quantisation step, broadcast against `value`.
+
+    Returns
+    -------
+    float or ndarray
+        The nearest multiple of `step` (halves to even, as :func:`numpy.round`).
+    """
     return step * np.round(value / step)
 
 
 def add_noise(value, std, draw):
-    """``value + std * draw``, with `draw` standard normal (:class:`GaussianNoise`)."""
+    """``value + std * draw``, with `draw` standard normal (:class:`GaussianNoise`).
+
+    Parameters
+    ----------
+    value : float or ndarray
+        The reading.
+    std : float or ndarray
+        Standard deviation of the noise, in the reading's unit.
+    draw : float or ndarray
+        Standard normal numbers, drawn by the caller so that both backends
+        add the same noise.
+
+    Returns
+    -------
+    float or ndarray
+    """
     return value + std * draw
 
 
 def backward_difference(position, previous, Ts):
-    """``(position - previous) / Ts``: the velocity of :class:`BackwardDifference`."""
+    """``(position - previous) / Ts``: the velocity of :class:`BackwardDifference`.
+
+    Parameters
+    ----------
+    position, previous : float or ndarray
+        The position read at this sample and at the one before.
+    Ts : float
+        Sample period (s).
+
+    Returns
+    -------
+    float or ndarray
+        The velocity estimate.
+    """
     return (position - previous) / Ts
 
 
 def levant_update(z0, z1, reading, Ts, lambda0, lambda1, L):
     """One forward-Euler step of :class:`LevantDifferentiator` on the sample `reading`.
+
+    Parameters
+    ----------
+    z0, z1 : float or ndarray
+        The differentiator's states before the step (position and velocity estimates).
+    reading : float or ndarray
+        The measured position ``f`` at this sample.
+    Ts : float
+        Sample period (s), the Euler step.
+    lambda0, lambda1 : float
+        The gains ``lambda_0`` and ``lambda_1`` of the differentiator.
+    L : float or ndarray
+        The bound on ``|f''|``.
 
     Returns
     -------

@@ -111,6 +111,19 @@ def array(owner, name, values, *, length=None, per=None, rule="positive"):
 def scalar(owner, name, value, rule="positive"):
     """One number as a float, finite and kept to `rule` (see :func:`array`).
 
+    Parameters
+    ----------
+    owner, name : str
+        For the message.
+    value : float
+        A real number (a 0-d numeric array counts as one).
+    rule : {"positive", "nonnegative", "finite"}
+        What the number must be besides finite.
+
+    Returns
+    -------
+    float
+
     Raises
     ------
     TypeError
@@ -131,7 +144,27 @@ def scalar(owner, name, value, rule="positive"):
 
 
 def count(owner, name, value, minimum=1):
-    """A whole number ``>= minimum`` as an int (a bool is not one)."""
+    """A whole number ``>= minimum`` as an int (a bool is not one).
+
+    Parameters
+    ----------
+    owner, name : str
+        For the message.
+    value : int
+        A Python or numpy integer; ``5.0`` is refused, since a count that came
+        out of arithmetic as a float is usually a slip.
+    minimum : int, default 1
+        The smallest value allowed.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ValueError
+        If `value` is not an integer or is below `minimum`.
+    """
     if (
         isinstance(value, bool)
         or not isinstance(value, (numbers.Integral, np.integer))
@@ -142,7 +175,24 @@ def count(owner, name, value, minimum=1):
 
 
 def indices(owner, name, index):
-    """One state index or a sequence of distinct ones, as a tuple of ints."""
+    """One state index or a sequence of distinct ones, as a tuple of ints.
+
+    Parameters
+    ----------
+    owner, name : str
+        For the message.
+    index : int or sequence of int
+        State indices, each ``>= 0``, none repeated.
+
+    Returns
+    -------
+    tuple of int
+
+    Raises
+    ------
+    ValueError
+        If there is no index, one is not an integer ``>= 0``, or one repeats.
+    """
     items = (index,) if isinstance(index, (numbers.Integral, np.integer)) else tuple(index)
     if not items:
         raise ValueError(f"{owner}: {name} = {index!r} must name at least one state")
@@ -155,14 +205,54 @@ def indices(owner, name, index):
 
 
 def one_of(owner, name, value, options):
-    """`value` itself if it is one of `options`."""
+    """`value` itself if it is one of `options`.
+
+    Parameters
+    ----------
+    owner, name : str
+        For the message.
+    value : object
+        The choice made.
+    options : collection
+        The choices allowed, listed in the message.
+
+    Returns
+    -------
+    object
+        `value`, unchanged.
+
+    Raises
+    ------
+    ValueError
+        If `value` is not in `options`.
+    """
     if value not in options:
         raise ValueError(f"{owner}: {name} = {value!r} is not one of {list(options)}")
     return value
 
 
 def finite(owner, name, value):
-    """`value` as a float array (any shape) whose entries are all finite."""
+    """`value` as a float array (any shape) whose entries are all finite.
+
+    Parameters
+    ----------
+    owner, name : str
+        For the message.
+    value : float or array_like
+        Numbers of any shape.
+
+    Returns
+    -------
+    ndarray of float
+        The same shape as `value`.
+
+    Raises
+    ------
+    TypeError
+        If `value` does not convert to numbers.
+    ValueError
+        If an entry is NaN or infinite.
+    """
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -180,6 +270,23 @@ def odd_exponents(owner, p, q):
     The fast terminal term ``S^(p/q)`` (3.38) needs them so: odd, so the power
     of a negative ``S`` is real; ``p < q``, so it is steeper than linear near 0.
     ``5.0`` is accepted as ``5``.
+
+    Parameters
+    ----------
+    owner : str
+        For the message.
+    p, q : int
+        Numerator and denominator of the exponent.
+
+    Returns
+    -------
+    tuple of int
+        ``(p, q)``.
+
+    Raises
+    ------
+    ValueError
+        If either is not an odd positive integer, or ``p >= q``.
     """
     out = []
     for name, value in (("p", p), ("q", q)):

@@ -25,12 +25,9 @@ EXCLUDED = ("smclab.report", "smclab.cli", "smclab.__main__", "smclab._nbval_set
 
 #: Modules whose public callables do not all follow the rule yet.
 PENDING = {
-    "smclab.animation", "smclab.data", "smclab.explorer", "smclab.gains",
-    "smclab.laws.adaptive", "smclab.laws.antiwindup", "smclab.laws.classical",
-    "smclab.laws.fosmc", "smclab.laws.ftsmc", "smclab.laws.ismc", "smclab.laws.linear",
-    "smclab.laws.super_twisting", "smclab.laws.terminal_ismc", "smclab.metrics",
-    "smclab.models.ball_beam", "smclab.normal_form", "smclab.params", "smclab.plots",
-    "smclab.sensors", "smclab.validation",
+    "smclab.gains", "smclab.laws.adaptive", "smclab.laws.antiwindup", "smclab.laws.classical",
+    "smclab.laws.terminal_ismc", "smclab.metrics", "smclab.models.ball_beam",
+    "smclab.normal_form", "smclab.params", "smclab.plots",
 }
 
 

@@ -12,7 +12,27 @@ __all__ = ["FOSMC", "fosmc_control"]
 
 
 def fosmc_control(c, K, e, r_n, phi, gamma):
-    """``(u, sigma)`` of :class:`FOSMC` for all runs (arrays) or one run (numbers)."""
+    """``(u, sigma)`` of :class:`FOSMC` for all runs (arrays) or one run (numbers).
+
+    Parameters
+    ----------
+    c : ndarray
+        Surface gains ``(c_1, ..., c_(n-1))``.
+    K : float
+        Switching gain.
+    e : ndarray
+        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
+        ``(n, N)`` for N runs.
+    r_n : float or ndarray
+        The n-th derivative of the reference.
+    phi, gamma : float or ndarray
+        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+
+    Returns
+    -------
+    u, sigma : float or ndarray
+        The input and the sliding variable, one per run.
+    """
     sigma, known = surface(c, e)
     u = (-known - phi + r_n - K * np.sign(sigma)) / gamma
     return u, sigma

@@ -12,7 +12,33 @@ __all__ = ["FTSMC", "ftsmc_control"]
 
 
 def ftsmc_control(c, alpha, beta, p, q, K, s_floor, e, r_n, phi, gamma):
-    """``(u, sigma)`` of :class:`FTSMC` for all runs (arrays) or one run (numbers)."""
+    """``(u, sigma)`` of :class:`FTSMC` for all runs (arrays) or one run (numbers).
+
+    Parameters
+    ----------
+    c : ndarray
+        Gains of ``S``, ``(c_1, ..., c_(n-2))``.
+    alpha, beta : float
+        Linear and terminal gains of ``sigma``.
+    p, q : int
+        The terminal exponent ``p/q``.
+    K : float
+        Switching gain.
+    s_floor : float
+        Floor on ``|S|`` in the terminal term's derivative (see :class:`FTSMC`).
+    e : ndarray
+        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
+        ``(n, N)`` for N runs.
+    r_n : float or ndarray
+        The n-th derivative of the reference.
+    phi, gamma : float or ndarray
+        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+
+    Returns
+    -------
+    u, sigma : float or ndarray
+        The input and the sliding variable, one per run.
+    """
     S = surface(c, e[:-1])[0]
     S_dot, known = surface(c, e[1:])  # known = c_1 e_3 + ... + c_(n-2) e_n
     ratio = p / q
@@ -55,6 +81,8 @@ class FTSMC(SurfaceLaw):
         (and even on the surface when ``q > 2p``). The law uses
         ``max(|S|, s_floor)`` in that factor, which bounds it by
         ``(p/q) s_floor^(p/q-1) |S'|``; the surface itself is not changed.
+    reference, strict
+        See :class:`~smclab.laws.base.Law`.
 
     Notes
     -----

@@ -13,7 +13,31 @@ __all__ = ["ISMC", "ISMCVariant", "ismc_control", "ismc_with_nominal", "ismc_ini
 
 
 def ismc_control(c, k0, K, z, e, r_n, phi, gamma):
-    """``(u, sigma, z')`` of :class:`ISMC` for all runs (arrays) or one run (numbers)."""
+    """``(u, sigma, z')`` of :class:`ISMC` for all runs (arrays) or one run (numbers).
+
+    Parameters
+    ----------
+    c : ndarray
+        Gains of ``sigma_0``, ``(c_1, ..., c_(n-1))``.
+    k0 : ndarray
+        ``(k_1, ..., k_n)`` of the nominal input ``rho_0 = -k0 . e``.
+    K : float
+        Switching gain.
+    z : float or ndarray
+        The integral term of the manifold, one per run.
+    e : ndarray
+        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
+        ``(n, N)`` for N runs.
+    r_n : float or ndarray
+        The n-th derivative of the reference.
+    phi, gamma : float or ndarray
+        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+
+    Returns
+    -------
+    u, sigma, z_rate : float or ndarray
+        The input, the sliding variable and ``z'``, one per run.
+    """
     return ismc_with_nominal(c, K, z, e, -k0 @ e, r_n, phi, gamma)
 
 
@@ -22,6 +46,29 @@ def ismc_with_nominal(c, K, z, e, rho0, r_n, phi, gamma):
 
     The ISMC's own ``rho0`` is ``-k0 e`` (:func:`ismc_control`); the Chapter 6
     variants (terminal, anti-windup) give another one to the same law.
+
+    Parameters
+    ----------
+    c : ndarray
+        Gains of ``sigma_0``, ``(c_1, ..., c_(n-1))``.
+    K : float
+        Switching gain.
+    z : float or ndarray
+        The integral term of the manifold, one per run.
+    e : ndarray
+        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
+        ``(n, N)`` for N runs.
+    rho0 : float or ndarray
+        The nominal input, one per run.
+    r_n : float or ndarray
+        The n-th derivative of the reference.
+    phi, gamma : float or ndarray
+        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+
+    Returns
+    -------
+    u, sigma, z_rate : float or ndarray
+        The input, the sliding variable and ``z'``, one per run.
     """
     sigma0, known = surface(c, e)
     sigma = sigma0 + z
@@ -30,7 +77,20 @@ def ismc_with_nominal(c, K, z, e, rho0, r_n, phi, gamma):
 
 
 def ismc_initial(c, k0, K, e):
-    """``(z(0),)`` with ``z(0) = -sigma0(e(0))``, so that ``sigma(0) = 0``."""
+    """``(z(0),)`` with ``z(0) = -sigma0(e(0))``, so that ``sigma(0) = 0``.
+
+    Parameters
+    ----------
+    c, k0, K : ndarray, ndarray, float
+        The gains, as :func:`ismc_control` takes them (only `c` is used).
+    e : ndarray
+        The first errors, shape ``(n,)`` or ``(n, N)``.
+
+    Returns
+    -------
+    tuple of (float or ndarray)
+        ``(z(0),)``.
+    """
     return (-surface(c, e)[0],)
 
 
@@ -60,6 +120,8 @@ class ISMC(PolePlacement):
         Hurwitz unless ``strict=False``.
     K : float
         Switching gain, ``K > max |gamma Delta|`` (4.40).
+    reference, strict
+        See :class:`~smclab.laws.base.Law`.
 
     Notes
     -----

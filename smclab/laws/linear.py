@@ -16,12 +16,46 @@ __all__ = ["chain_of_integrators", "place_gains", "PolePlacement", "pole_placeme
 
 
 def pole_placement_control(k0, e, r_n, phi, gamma):
-    """``(u,)`` of :class:`PolePlacement` for all runs (arrays) or one run (numbers)."""
+    """``(u,)`` of :class:`PolePlacement` for all runs (arrays) or one run (numbers).
+
+    Parameters
+    ----------
+    k0 : ndarray
+        ``(k_1, ..., k_n)`` of ``rho_0 = -k0 . e``.
+    e : ndarray
+        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
+        ``(n, N)`` for N runs.
+    r_n : float or ndarray
+        The n-th derivative of the reference.
+    phi, gamma : float or ndarray
+        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+
+    Returns
+    -------
+    tuple of (float or ndarray)
+        ``(u,)``, the input, one per run.
+    """
     return ((-k0 @ e - phi + r_n) / gamma,)
 
 
 def chain_of_integrators(n):
-    """The chain (4.26) as a :class:`control.StateSpace` with output ``xi_1``."""
+    """The chain (4.26) as a :class:`control.StateSpace` with output ``xi_1``.
+
+    Parameters
+    ----------
+    n : int
+        Its length, ``>= 1``: ``xi_1' = xi_2, ..., xi_n' = v``.
+
+    Returns
+    -------
+    control.StateSpace
+        Input ``v``, output ``xi_1``.
+
+    Raises
+    ------
+    ValueError
+        If `n` is not an integer ``>= 1``.
+    """
     validation.count("chain_of_integrators", "n", n)
     A = np.eye(n, k=1)
     B = np.zeros((n, 1))
@@ -85,6 +119,8 @@ class PolePlacement(Law):
     ----------
     k0 : sequence of float
         ``(k1, ..., kn)``; must be Hurwitz unless ``strict=False``.
+    reference, strict
+        See :class:`~smclab.laws.base.Law`.
     """
 
     name = "PolePlacement"

@@ -22,7 +22,29 @@ def _through_gamma(rho1, known, phi, r_n, gamma):
 
 
 def super_twisting_control(c, k, omega, e, r_n, phi, gamma):
-    """``(u, sigma, omega')`` of :class:`SuperTwisting`, all runs (arrays) or one (numbers)."""
+    """``(u, sigma, omega')`` of :class:`SuperTwisting`, all runs (arrays) or one (numbers).
+
+    Parameters
+    ----------
+    c : ndarray
+        Surface gains ``(c_1, ..., c_(n-1))``.
+    k : ndarray
+        ``(k_1, k_2, k_3, k_4)``.
+    omega : float or ndarray
+        The integral state, one per run.
+    e : ndarray
+        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
+        ``(n, N)`` for N runs.
+    r_n : float or ndarray
+        The n-th derivative of the reference.
+    phi, gamma : float or ndarray
+        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+
+    Returns
+    -------
+    u, sigma, omega_rate : float or ndarray
+        The input, the sliding variable and ``omega'``, one per run.
+    """
     k1, k2, k3, k4 = k
     sigma, known = surface(c, e)
     sgn = np.sign(sigma)
@@ -40,7 +62,31 @@ def _smooth_super_twisting_terms(c, k, mu, z, e):
 
 
 def smooth_super_twisting_control(c, k, mu, z, e, r_n, phi, gamma):
-    """``(u, sigma, z')`` of :class:`SmoothSuperTwisting` (``integrate_output=False``)."""
+    """``(u, sigma, z')`` of :class:`SmoothSuperTwisting` (``integrate_output=False``).
+
+    Parameters
+    ----------
+    c : ndarray
+        Surface gains ``(c_1, ..., c_(n-1))``.
+    k : ndarray
+        ``(k_1, k_2)``.
+    mu : float
+        The smoothing exponent, ``>= 2``.
+    z : float or ndarray
+        The integral state, one per run.
+    e : ndarray
+        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
+        ``(n, N)`` for N runs.
+    r_n : float or ndarray
+        The n-th derivative of the reference.
+    phi, gamma : float or ndarray
+        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+
+    Returns
+    -------
+    u, sigma, z_rate : float or ndarray
+        The input, the sliding variable and ``z'``, one per run.
+    """
     sigma, known, rho1, z_rate = _smooth_super_twisting_terms(c, k, mu, z, e)
     return _through_gamma(rho1, known, phi, r_n, gamma), sigma, z_rate
 
@@ -66,6 +112,8 @@ class SuperTwisting(SurfaceLaw):
         ``k1, k3 > 0``; ``k2, k4 >= 0``. For a perturbation of the sliding
         dynamics with ``|d/dt (gamma Delta)| <= L`` a classical sufficient
         choice (Levant 1998) is ``k3 = 1.1 L``, ``k1 = 1.5 sqrt(L)``.
+    reference, strict
+        See :class:`~smclab.laws.base.Law`.
     omega0 : float, default 0
         Initial value of the integral state ``omega``.
 
@@ -113,6 +161,8 @@ class SmoothSuperTwisting(SurfaceLaw):
         Both positive.
     mu : float
         At least 2.
+    reference, strict
+        See :class:`~smclab.laws.base.Law`.
     integrate_output : bool, default False
         Reproduce (3.19) as printed: its left-hand side is the derivative of
         the input, so ``rho_1`` is integrated once more (an extra internal
