@@ -65,6 +65,7 @@ __all__ = [
     "add_noise",
     "backward_difference",
     "levant_update",
+    "first_velocity",
 ]
 
 
@@ -179,6 +180,25 @@ def levant_update(z0, z1, reading, Ts, lambda0, lambda1, L):
     return z0 + Ts * (z1 - lambda1 * np.sqrt(L * np.abs(err)) * s), z1 - Ts * lambda0 * L * s
 
 
+def first_velocity(incoming, exact):
+    """The velocity a differentiator reports at its first sample, before it has a history.
+
+    Parameters
+    ----------
+    incoming : float or ndarray
+        The velocity the stage receives at that sample.
+    exact : bool
+        True: pass it on (``initial="exact"``); False: report zero, as Simulink's
+        derivative block does (``initial="zero"``).
+
+    Returns
+    -------
+    float or ndarray
+        ``incoming * 1.0`` or ``incoming * 0.0`` (a new value of the same shape).
+    """
+    return incoming * (1.0 if exact else 0.0)
+
+
 # -- the stages -------------------------------------------------------------------------
 class Sensor:
     """Base class of the measurement stages.
@@ -187,7 +207,15 @@ class Sensor:
     next stage (or the controller) sees. Subclasses implement
     :meth:`measure`; stages with memory also :meth:`initial_state`, and
     stages built for one sample period :meth:`check_period`.
+
+    A stage that the compiled loop can run says what it is in its own ``kind``
+    and lists in ``arithmetic`` the functions of this module its ``measure``
+    calls, which :mod:`smclab.compiled` compiles; a subclass that does not set
+    its own ``kind`` runs with the numpy backend only.
     """
+
+    kind = None
+    arithmetic = ()
 
     def initial_state(self, t, x):
         """The stage's memory before the first sample ``t`` (a dict; empty if it has none).
@@ -236,6 +264,8 @@ class Sensor:
 class ExactState(Sensor):
     """The true state, unchanged (what :func:`smclab.simulate` uses without a sensor)."""
 
+    kind = "exact"
+
     def measure(self, t, state, x):
         return np.array(x, dtype=float), state
 
@@ -264,6 +294,8 @@ class Quantizer(Sensor):
     >>> y[0]
     np.float64(0.28)
     """
+
+    kind = "quantizer"
 
     def __init__(self, step, index=0):
         self.index = validation.indices("Quantizer", "index", index)
@@ -298,6 +330,8 @@ class GaussianNoise(Sensor):
     what a run receives depends on the seed, its position in the batch and
     the sample, not on which other runs have stopped.
     """
+
+    kind = "noise"
 
     def __init__(self, std, index=0, seed=0):
         self.index = validation.indices("GaussianNoise", "index", index)
@@ -363,7 +397,7 @@ class _Differentiator(Sensor):
         return _state(self.name, x, max(i for pair in self.pairs for i in pair)).copy()
 
     def _first_velocity(self, y, v):
-        return 0.0 * y[v] if self.initial == "zero" else np.array(y[v], dtype=float)
+        return first_velocity(np.asarray(y[v], dtype=float), self.initial == "exact")
 
 
 class BackwardDifference(_Differentiator):
@@ -389,6 +423,7 @@ class BackwardDifference(_Differentiator):
     """
 
     name = "BackwardDifference"
+    kind = "backward"
 
     def __init__(self, Ts, pairs=((0, 1), (2, 3)), initial="zero"):
         super().__init__(Ts, pairs, initial)
@@ -450,6 +485,7 @@ class LevantDifferentiator(_Differentiator):
     """
 
     name = "LevantDifferentiator"
+    kind = "levant"
 
     def __init__(self, Ts, L, pairs=((0, 1), (2, 3)), lambdas=(1.5, 1.1), initial="zero"):
         super().__init__(Ts, pairs, initial)
@@ -600,3 +636,11 @@ def rig_sensor(
         else:
             stages.append(LevantDifferentiator(Ts, Ls[chosen], sub))
     return Chain(*stages) if stages else ExactState()
+
+
+# What each stage's measure calls at every sample, for the compiled loop (which compiles
+# these functions' source): set here, below both the functions and the classes.
+Quantizer.arithmetic = (quantize,)
+GaussianNoise.arithmetic = (add_noise,)
+BackwardDifference.arithmetic = (backward_difference, first_velocity)
+LevantDifferentiator.arithmetic = (levant_update, first_velocity)

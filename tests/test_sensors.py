@@ -11,7 +11,7 @@ from smclab.data import scenario
 from smclab.gains import gain_set
 from smclab.sensors import (BackwardDifference, Chain, ExactState, GaussianNoise,
                             LevantDifferentiator, Quantizer, add_noise, backward_difference,
-                            levant_update, quantize, rig_sensor)
+                            first_velocity, levant_update, quantize, rig_sensor)
 
 RIG = scenario("rig")
 
@@ -233,13 +233,30 @@ def test_stage_functions_give_each_run_on_arrays_what_they_give_it_on_numbers(rn
     c[:5] = a[:5]
     Ts, lam0, lam1 = 2e-3, 1.1, 1.5
     calls = [(quantize, (a, 1e-3)), (add_noise, (a, 1e-3, b)), (backward_difference, (a, b, Ts)),
-             (levant_update, (a, b, c, Ts, lam0, lam1, d ** 2))]
+             (levant_update, (a, b, c, Ts, lam0, lam1, d ** 2)),
+             (first_velocity, (a, True)), (first_velocity, (a, False))]
     for fn, args in calls:
         on_arrays = np.array(fn(*args)).reshape(-1, a.size)
         compiled = njit(error_model="numpy")(fn)      # as smclab.compiled compiles them
         for i in range(a.size):
             one = compiled(*(float(v[i]) if np.ndim(v) else v for v in args))
             assert np.array_equal(np.ravel(one), on_arrays[:, i]), (fn.__name__, i)
+
+
+def test_a_stage_subclass_without_its_own_kind_runs_on_numpy_only():
+    """The compiled loop writes each kind's arithmetic itself: a subclass that measures
+    otherwise must not inherit its parent's compiled code."""
+
+    class Coarser(Quantizer):
+        def measure(self, t, state, x):
+            y, state = super().measure(t, state, x)
+            return 2.0 * y, state
+
+    plant, law = smclab.Integrator(order=2), smclab.FOSMC(c=(1.0,), K=2.0)
+    with pytest.raises(ValueError, match="cannot be compiled"):
+        smclab.simulate(plant, law, [1.0, 0.0], 0.1, Ts=1e-3, sensor=Coarser(1e-3),
+                        backend="numba")
+    assert smclab.simulate(plant, law, [1.0, 0.0], 0.1, Ts=1e-3, sensor=Coarser(1e-3)).ok
 
 
 def test_rig_sensor_builds_the_requested_chain():

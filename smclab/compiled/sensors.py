@@ -23,21 +23,8 @@ from .. import sensors as S
 
 __all__ = ["sensor_stages", "sensor_arguments", "sensor_functions", "sensor_blocks"]
 
-_KINDS = {
-    S.ExactState: "exact",
-    S.Quantizer: "quantizer",
-    S.GaussianNoise: "noise",
-    S.BackwardDifference: "backward",
-    S.LevantDifferentiator: "levant",
-}
-
-#: The function of :mod:`smclab.sensors` each kind of stage calls at every sample.
-_FUNCTIONS = {
-    "quantizer": S.quantize,
-    "noise": S.add_noise,
-    "backward": S.backward_difference,
-    "levant": S.levant_update,
-}
+#: The stage kinds this module writes code for (a stage says its own, ``Sensor.kind``).
+_KINDS = ("exact", "quantizer", "noise", "backward", "levant")
 
 
 def sensor_stages(sensor):
@@ -62,8 +49,8 @@ def sensor_stages(sensor):
     stages = sensor.stages if type(sensor) is S.Chain else (sensor,)
     out = []
     for s in stages:
-        kind = _KINDS.get(type(s))
-        if kind is None:
+        kind = vars(type(s)).get("kind")  # its own class's: a subclass may measure otherwise
+        if kind not in _KINDS:
             raise ValueError(
                 f"simulate(backend='numba'): the sensor stage {s!r} cannot be "
                 "compiled; supported: ExactState, Quantizer, GaussianNoise, "
@@ -123,6 +110,17 @@ def sensor_arguments(sensor, stages, n_steps, runs_shape, N):
     return tuple(args), np.ascontiguousarray(table)
 
 
+def _classes():
+    """Each kind's stage class, from the classes of :mod:`smclab.sensors` (their own ``kind``)."""
+    out, todo = {}, [S.Sensor]
+    while todo:
+        cls = todo.pop()
+        todo += cls.__subclasses__()
+        if vars(cls).get("kind") in _KINDS and cls.__module__ == S.__name__:
+            out[cls.kind] = cls
+    return out
+
+
 def sensor_functions(stages):
     """The functions of :mod:`smclab.sensors` that :func:`sensor_blocks`' lines call.
 
@@ -134,13 +132,15 @@ def sensor_functions(stages):
     Returns
     -------
     tuple of callable
+        The ``arithmetic`` of each stage's class, in order, without repeats.
     """
-    return tuple(dict.fromkeys(_FUNCTIONS[kind] for kind, _ in stages if kind in _FUNCTIONS))
+    classes = _classes()
+    return tuple(dict.fromkeys(f for kind, _ in stages for f in classes[kind].arithmetic))
 
 
 def _first_velocity(v, initial):
-    """The velocity a differentiator reports at its first sample (``_Differentiator``'s)."""
-    return f"0.0 * xm[{v}]" if initial == "zero" else f"xm[{v}]"
+    """The statement's right-hand side: :func:`smclab.sensors.first_velocity` on ``xm[v]``."""
+    return f"first_velocity(xm[{v}], {initial == 'exact'})"
 
 
 def sensor_blocks(stages):
