@@ -1,11 +1,12 @@
 """Command line: ``smclab report``, ``smclab refresh`` and ``smclab compare`` (also ``python -m smclab``).
 
-``report`` executes the notebooks into a report folder (see
-:mod:`smclab.report`); ``refresh`` re-executes them in place so that the
+``report`` executes the notebooks into a report folder and builds the book's
+site there (see :mod:`smclab.report`); ``refresh`` re-executes them in place so that the
 outputs committed with them are the ones nbval will compute; ``compare``
-shows what changed between two report folders (:mod:`smclab.report.compare`).
+shows what changed between two report folders (:mod:`smclab.report.compare`)
+and rebuilds the site of the second one, whose run page links the comparison.
 
-Exit status: 0 all went well, 1 a notebook failed, 2 the request was
+Exit status: 0 all went well, 1 a notebook failed or the site could not be built, 2 the request was
 wrong (unknown notebook or parameter, bad value, bad file, a folder that is
 not a report run, the report extra not installed), 130 interrupted.
 """
@@ -23,8 +24,9 @@ from . import report as rp
 
 EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 1, 2, 130
 #: Modules of smclab's ``report`` extra (pyproject.toml), imported only when a command runs.
-_REPORT_MODULES = {"papermill", "nbclient", "nbformat", "nbconvert", "jinja2", "yaml", "jupyter_client",
-                   "ipykernel", "zmq", "traitlets", "matplotlib_inline", "jupyter_server_mathjax"}
+_REPORT_MODULES = {"papermill", "nbclient", "nbformat", "jinja2", "yaml", "jupyter_client", "ipykernel", "zmq",
+                   "traitlets", "matplotlib_inline", "jupyter_server_mathjax", "sphinx", "myst_nb",
+                   "sphinx_book_theme", "docutils"}
 
 
 class _Assign(argparse.Action):
@@ -50,9 +52,10 @@ def _parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser(
         "report",
-        help="execute the notebooks into HTML reports",
+        help="execute the notebooks and build the book's site",
         description="Execute every notebook (or those named by --only) with papermill, in the notebook's "
-        "folder, into OUT: NAME.ipynb, NAME.html, NAME.json and index.html.",
+        "folder, into OUT (NAME.ipynb, NAME.json, index.json), then build the book's site there with Sphinx: "
+        "OUT/index.html, a page per notebook of the folder, OUT/run.html.",
     )
     rep.add_argument("--only", nargs="+", metavar="NAME", help="run only these notebooks (stem, file name or number)")
     rep.add_argument(
@@ -186,7 +189,8 @@ def _summary(results: list[rp.NotebookResult], out: Path, seconds: float) -> int
         cell = f" (cell [{r.error_cell}])" if r.error_cell is not None else ""
         where = f" -> {out / r.html}" if r.html else ""
         print(f"  FAILED {r.name}: {r.error}{cell}{where}")
-    print(f"index: {out / rp.INDEX_HTML}")
+    if (out / rp.INDEX_HTML).is_file():
+        print(f"book: {out / rp.INDEX_HTML}")
     return EXIT_FAILED if failed else 0
 
 
@@ -217,6 +221,9 @@ def _compare(args) -> int:
     page = rp.write_comparison(comparison, out)
     print(rp.format_comparison(comparison))
     print(f"page: {page}")
+    if page.resolve().parent.parent == comparison.b.folder.resolve():  # linked from RUN_B's run page
+        rp.rebuild_site(comparison.b.folder)
+        print(f"linked from: {comparison.b.folder / 'run.html'}")
     return 0
 
 
@@ -236,6 +243,9 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return args.handler(args)
+    except rp.SiteError as exc:  # the notebooks ran; their site could not be built
+        print(f"smclab {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     except rp.ReportError as exc:
         print(f"smclab {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -1,4 +1,4 @@
-"""Run the chapter notebooks with papermill and publish them as a book of HTML reports.
+"""Run the chapter notebooks with papermill and publish them as a book: a Sphinx site.
 
 This package is what ``python -m smclab report``, ``refresh`` and
 ``compare`` call (see :mod:`smclab.cli`), and it holds :func:`write_results`,
@@ -12,15 +12,16 @@ A report run does, for every selected notebook in ``notebooks/``:
    executed notebook to a temporary file (:func:`run_notebook`), in a kernel
    whose figures are inline whatever ``MPLBACKEND`` says (:data:`KERNEL_ENV`),
    and fail it if it shows fewer figures than the committed notebook;
-3. render that notebook to HTML with nbconvert, MathJax served from the
-   report folder so equations render offline, and shrink its first figure
-   to a thumbnail;
-4. move the executed ``.ipynb``, the ``.html`` and the thumbnail over the
-   previous report only once all are complete, and rewrite the contents page
-   ``index.html`` and every page's links to its previous and next notebook.
+3. move the executed ``.ipynb`` over the previous one once complete, and
+   rewrite ``index.json``, the run's entries;
 
-A notebook that raises is still written and rendered (papermill marks the
-failing cell) and the run carries on with the next notebook.
+and then builds the book's site into the same folder with Sphinx, MyST-NB
+(which executes nothing) and sphinx-book-theme (:func:`smclab.report.site.build_site`):
+sidebar contents in book order, search, one page per notebook, the run page,
+erratum ids linked to their entries, MathJax served from the folder.
+
+A notebook that raises is still written (papermill marks the failing cell),
+shown on the site marked failed, and the run carries on with the next notebook.
 
 Its rooms, one job each:
 
@@ -30,9 +31,11 @@ Its rooms, one job each:
 :mod:`.parameters`    reading, typing and checking notebook parameters
 :mod:`.kernels`       the suite's kernels (:data:`KERNEL_ENV`)
 :mod:`.execute`       running notebooks with papermill and publishing them
-:mod:`.figures`       the figure-count check and the thumbnails
-:mod:`.pages`         HTML pages, MathJax, previous/next links
-:mod:`.index`         the contents page and ``index.json``
+:mod:`.figures`       the figure-count check
+:mod:`.index`         ``index.json``, the run's entries
+:mod:`.site`          the Sphinx site; ``book.toml`` its order and links
+:mod:`.sitelinks`     the Sphinx extension linking erratum ids
+:mod:`.pages`         MathJax in the folder; the compare page's templates
 :mod:`.refresh`       re-executing notebooks in place (``smclab refresh``)
 :mod:`.compare`       what changed between two report runs (``smclab compare``)
 :mod:`.units`         the units and meanings compare shows where a notebook gives none
@@ -41,7 +44,7 @@ Its rooms, one job each:
 
 Only the standard library is imported when this package loads, so that
 ``from smclab.report import write_results`` stays cheap inside notebooks;
-papermill, nbconvert, jinja2 and jupyter_client are imported where they are used.
+papermill, sphinx, jinja2 and jupyter_client are imported where they are used.
 """
 
 # The constants are public too (smclab.report.KERNEL_ENV, ...), as before the package was split.
@@ -68,10 +71,14 @@ from .parameters import (
 )
 from .refresh import refresh_notebook
 from .results import write_results
+from .site import SiteError, build_site, rebuild_site
 
 __all__ = [
     "ParameterError",
     "ReportError",
+    "SiteError",
+    "build_site",
+    "rebuild_site",
     "NotebookResult",
     "find_notebooks",
     "select_notebooks",

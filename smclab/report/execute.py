@@ -1,8 +1,8 @@
 """Executing notebooks with papermill and publishing each one in the report folder.
 
-:func:`run_notebook` runs one notebook and publishes its executed copy, page,
-thumbnail and JSON results; :func:`run_report` runs several and rewrites the
-contents page after each.
+:func:`run_notebook` runs one notebook and publishes its executed copy and JSON
+results; :func:`run_report` runs several, rewrites ``index.json`` after each
+and builds the book's site (:func:`smclab.report.site.build_site`) at the end.
 """
 
 from __future__ import annotations
@@ -13,13 +13,13 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .figures import THUMBNAIL_SUFFIX, first_figure, missing_figures, write_thumbnail
+from .figures import missing_figures
 from .files import atomic_path, set_aside
 from .index import NotebookResult, now, write_index
 from .kernels import kernel_manager_class, warm_matplotlib
 from .notebooks import find_notebooks, notebook_aim, notebook_kind, notebook_title
-from .pages import ensure_mathjax, html_exporter, render_page
 from .parameters import RESULTS_PARAMETER, notebook_parameters, parameter_rows
+from .site import build_site
 
 
 def run_notebook(
@@ -27,7 +27,6 @@ def run_notebook(
     out_dir: Path,
     parameters: Mapping[str, Any] | None = None,
     *,
-    exporter=None,
     progress: bool = True,
     timeout: float | None = None,
 ) -> NotebookResult:
@@ -38,14 +37,12 @@ def run_notebook(
     path : pathlib.Path
         The notebook; it runs with its own folder as working directory.
     out_dir : pathlib.Path
-        Report folder; receives ``<name>.ipynb``, ``<name>.html``,
-        ``<name>.thumb.png`` (its first figure, if it shows one) and, when the
-        notebook declares ``results_path``, ``<name>.json``.
+        Report folder; receives ``<name>.ipynb`` and, when the notebook
+        declares ``results_path``, ``<name>.json``. Its page, ``<name>.html``,
+        is written when the site is built (:func:`run_report`).
     parameters : mapping, optional
         Checked values from :func:`~smclab.report.resolve_parameters`.
         ``results_path`` is set to ``out_dir/<name>.json`` unless given here.
-    exporter : nbconvert.HTMLExporter, optional
-        Reused across notebooks; made by :func:`smclab.report.pages.html_exporter` if omitted.
     progress : bool, optional
         Show papermill's per-cell progress bar (on a terminal only).
     timeout : float, optional
@@ -56,17 +53,14 @@ def run_notebook(
     NotebookResult
         ``status="failed"`` with the exception when the notebook raised, or
         with ``FiguresMissing`` when a cell showed fewer figures (image/png
-        outputs) than the committed notebook does; the executed copy and
-        HTML are still written.
+        outputs) than the committed notebook does; the executed copy is
+        still written (the site shows it, marked failed).
 
     Notes
     -----
-    The executed notebook, its page and thumbnail are produced under
-    temporary names and renamed over the previous report only when all are
-    complete; an interrupt (``KeyboardInterrupt``) leaves the previous report,
-    JSON included, untouched. The page links to the contents only; the
-    contents page (:func:`smclab.report.index.write_index`) adds the links to
-    the previous and next notebook.
+    The executed notebook is produced under a temporary name and renamed over
+    the previous one only when complete; an interrupt (``KeyboardInterrupt``)
+    leaves the previous report, JSON included, untouched.
     """
     import nbformat
 
@@ -85,7 +79,7 @@ def run_notebook(
     aside = set_aside(json_path) if manage_json else None
     published = False
     try:
-        published = _run_and_publish(path, source, out_dir, values, result, exporter or html_exporter(), progress, timeout)
+        published = _run_and_publish(path, source, out_dir, values, result, progress, timeout)
     finally:
         if manage_json and not published:  # the previous report stays, and so does its JSON
             json_path.unlink(missing_ok=True)
@@ -116,41 +110,22 @@ class _NothingToPublish(Exception):
     """papermill failed before writing the executed notebook: the previous report stays."""
 
 
-def _run_and_publish(path, source, out_dir, values, result, exporter, progress, timeout) -> bool:
-    """Execute `path` and put its copy, page and thumbnail in `out_dir`; False if papermill wrote nothing."""
+def _run_and_publish(path, source, out_dir, values, result, progress, timeout) -> bool:
+    """Execute `path` and put its executed copy in `out_dir`; False if papermill wrote nothing."""
+    import nbformat
+
     name = path.stem
-    thumbnail = out_dir / f"{name}{THUMBNAIL_SUFFIX}"
     try:
-        with (
-            atomic_path(out_dir / f"{name}.ipynb") as nb_tmp,
-            atomic_path(out_dir / f"{name}.html") as html_tmp,
-            atomic_path(thumbnail, optional=True) as thumb_tmp,
-        ):
+        with atomic_path(out_dir / f"{name}.ipynb") as nb_tmp:
             _execute(path, nb_tmp, values, result, progress, timeout)
             if not nb_tmp.exists():
                 raise _NothingToPublish
-            _publish(source, nb_tmp, html_tmp, thumb_tmp, result, exporter)
+            if result.status == "ok" and (lost := missing_figures(source, nbformat.read(nb_tmp, as_version=4))):
+                result.status, (result.error_cell, result.error) = "failed", lost
     except _NothingToPublish:
         return False
     result.ipynb, result.html = f"{name}.ipynb", f"{name}.html"
     return True
-
-
-def _publish(source, nb_tmp: Path, html_tmp: Path, thumb_tmp: Path, result: NotebookResult, exporter) -> None:
-    """Check the figures of the executed notebook `nb_tmp`, write its thumbnail and page."""
-    import nbformat
-
-    executed = nbformat.read(nb_tmp, as_version=4)
-    if result.status == "ok" and (lost := missing_figures(source, executed)):
-        result.status, (result.error_cell, result.error) = "failed", lost
-    png = first_figure(executed)
-    if png is not None:
-        write_thumbnail(png, thumb_tmp)
-        result.thumbnail = f"{result.name}{THUMBNAIL_SUFFIX}"
-    page, error = render_page(exporter, nb_tmp, result.name, result.title)
-    html_tmp.write_text(page, encoding="utf-8")
-    if error:
-        result.status, result.error = "failed", error
 
 
 def _execute(path: Path, nb_tmp: Path, values: Mapping[str, Any], result: NotebookResult, progress, timeout) -> None:
@@ -187,6 +162,7 @@ def run_report(
     progress: bool = True,
     timeout: float | None = None,
     echo: Callable[[str], None] | None = None,
+    site: bool = True,
 ) -> list[NotebookResult]:
     """Execute and publish several notebooks, one after the other.
 
@@ -204,38 +180,47 @@ def run_report(
     timeout : float, optional
         Per-cell time limit in seconds.
     echo : callable, optional
-        Receives one line per finished notebook; default ``tqdm.write``.
+        Receives one line per finished notebook, and one for the site; default ``tqdm.write``.
+    site : bool, optional
+        Build the book's site once all have run (:func:`smclab.report.site.build_site`);
+        its pages show every notebook of the folder, those of earlier runs included.
 
     Returns
     -------
     list of NotebookResult
-        One per notebook, failed ones included. The contents page is
-        rewritten after each notebook, so an interrupted run still lists what
-        completed.
+        One per notebook, failed ones included. ``index.json`` is rewritten
+        after each notebook, so an interrupted run still lists what completed;
+        the site is built only when all have run.
+
+    Raises
+    ------
+    smclab.report.site.SiteError
+        If Sphinx cannot build the site (the notebooks and their JSON are written).
     """
     from tqdm.auto import tqdm
 
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    ensure_mathjax(out)
     warm_matplotlib()
     # Entries of notebooks not run this time are kept while they still exist.
     all_notebooks = sorted({q for folder in {p.parent for p in notebooks} for q in find_notebooks(folder)})
     echo = echo or tqdm.write
-    exporter = html_exporter()
     results: list[NotebookResult] = []
     bar = tqdm(total=len(notebooks), desc="notebooks", unit="nb", position=0, disable=None if progress else True)
     try:
         for i, path in enumerate(notebooks, 1):
             bar.set_postfix_str(path.stem)
-            result = run_notebook(
-                path, out, (parameters or {}).get(path), exporter=exporter, progress=progress, timeout=timeout
-            )
+            result = run_notebook(path, out, (parameters or {}).get(path), progress=progress, timeout=timeout)
             results.append(result)
-            write_index(out, results, all_notebooks)
+            rows, meta = write_index(out, results, all_notebooks)
             detail = f"  {result.error} (cell [{result.error_cell}])" if result.error else ""
             echo(f"[{i}/{len(notebooks)}] {result.status:<6} {path.stem}  {result.duration_s:.1f} s{detail}")
             bar.update()
     finally:
         bar.close()
+    if site and results:
+        start = time.perf_counter()
+        warnings = build_site(out, rows, meta)
+        echo(f"site: {len(rows)} notebook page(s) in {time.perf_counter() - start:.1f} s"
+             + (f", {len(warnings)} Sphinx warning(s):\n" + "\n".join(warnings) if warnings else ""))
     return results

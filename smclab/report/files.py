@@ -15,8 +15,7 @@ def atomic_path(target: Path, *, optional: bool = False):
     The caller creates the file (so it gets the usual permissions). On any
     exception, KeyboardInterrupt included, the temporary file is removed and
     `target` is left as it was. With `optional`, the caller may create no
-    file, and `target` is then removed on success (a notebook that now shows
-    no figure keeps no thumbnail of an earlier run).
+    file, and `target` is then removed on success.
     """
     # Hidden, and keeping the extension: papermill warns about other suffixes.
     tmp = target.with_name(f".{target.stem}.{secrets.token_hex(4)}.tmp{target.suffix}")
