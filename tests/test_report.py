@@ -319,8 +319,8 @@ def test_failed_notebook_still_has_its_error_report(fixture_run):
     (error,) = code_cells["boom"].outputs
     assert (error.output_type, error.ename, error.evalue) == ("error", "ValueError", "deliberate failure in a fixture")
     assert code_cells["after"].execution_count is None and not code_cells["after"].outputs
-    html_text = (fixture_run.out / "fails.html").read_text()
-    assert "deliberate failure in a fixture" in html_text and "papermill-error-cell" in html_text
+    html_text = (fixture_run.out / "fails.html").read_text()  # the site's page, marked failed
+    assert "deliberate failure in a fixture" in html_text and "This notebook failed in cell [4]" in html_text
 
 
 def test_other_notebooks_still_complete(fixture_run):
@@ -338,8 +338,9 @@ def test_index_marks_status_and_parameters_used(fixture_run):
     assert rows["fails"]["error_cell"] == 4  # In [4]: after the cell papermill injects
     used = {p["name"]: (p["value"], p["overridden"]) for p in rows["ok"]["parameters"]}
     assert used == {"K": ("8.0", True), "n": ("4", True), "label": ('"demo"', False)}
-    page = (fixture_run.out / "index.html").read_text()
-    assert "deliberate failure in a fixture" in page and "K = 8.0" in page
+    page = " ".join(re.sub(r"<[^>]+>", " ", (fixture_run.out / "run.html").read_text()).split())
+    assert "Failed (cell [4]): ValueError: deliberate failure in a fixture" in page
+    assert "K float 8.0 5.0 yes" in page  # name, type, value, default, set by this run
 
 
 def test_index_states_each_aim(fixture_run):
@@ -347,7 +348,8 @@ def test_index_states_each_aim(fixture_run):
     rows = {r["name"]: r for r in json.loads((fixture_run.out / "index.json").read_text())["notebooks"]}
     assert rows["ok"]["aim"] == "Compute `K * arange(n)` and print its total."
     assert rows["fails"]["aim"] == "Used by tests/test_report.py only."
-    assert "Compute <code>K * arange(n)</code> and print its total." in (fixture_run.out / "index.html").read_text()
+    home = " ".join(re.sub(r"<[^>]+>", "", (fixture_run.out / "index.html").read_text()).split())
+    assert "Compute K * arange(n) and print its total." in home
 
 
 def test_json_results_written_when_results_path_is_set(fixture_run):
@@ -375,26 +377,28 @@ def _links(path):
     return parser
 
 
-def test_index_links_resolve_and_reports_load_nothing_from_the_network(fixture_run):
-    index = _links(fixture_run.out / "index.html")
-    assert {"ok.html", "ok.ipynb", "ok.json", "fails.html", "fails.ipynb"} <= set(index.hrefs)
-    for href in index.hrefs:
-        assert (fixture_run.out / href).is_file(), href
+def test_run_page_links_resolve_and_pages_load_nothing_from_the_network(fixture_run):
+    run = _links(fixture_run.out / "run.html")
+    assert {"ok.html", "ok.ipynb", "ok.json", "fails.html", "fails.ipynb"} <= set(run.hrefs)
+    for href in run.hrefs:
+        if not href.startswith("#"):
+            assert (fixture_run.out / href.split("#")[0]).is_file(), href
     for page in ("ok.html", "fails.html"):
         links = _links(fixture_run.out / page)
         assert "index.html" in links.hrefs
-        assert links.scripts == [rp.MATHJAX_URL]
-        assert (fixture_run.out / rp.MATHJAX_URL.split("?")[0]).is_file()
+        for src in links.scripts:
+            assert "//" not in src and (fixture_run.out / src.split("?")[0]).is_file(), src
 
 
 def test_no_temporary_files_are_left(fixture_run):
-    assert not [p.name for p in fixture_run.out.iterdir() if p.name.startswith(".")]
+    # .buildinfo: Sphinx's record of the configuration that built the site
+    assert not [p.name for p in fixture_run.out.iterdir() if p.name.startswith(".") and p.name != ".buildinfo"]
 
 
 def test_interrupted_run_keeps_the_previous_report(tmp_path, monkeypatch):
     import papermill
 
-    for name in ("ok.ipynb", "ok.html", "ok.json", "ok.thumb.png"):
+    for name in ("ok.ipynb", "ok.html", "ok.json"):
         (tmp_path / name).write_text("previous report")
 
     def interrupted(input_path, output_path, parameters, **kwargs):
@@ -404,12 +408,11 @@ def test_interrupted_run_keeps_the_previous_report(tmp_path, monkeypatch):
 
     monkeypatch.setattr(papermill, "execute_notebook", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        rp.run_notebook(OK, tmp_path, {}, exporter=object(), progress=False)
+        rp.run_notebook(OK, tmp_path, {}, progress=False)
     assert {p.name: p.read_text() for p in tmp_path.iterdir()} == {
         "ok.ipynb": "previous report",
         "ok.html": "previous report",
         "ok.json": "previous report",
-        "ok.thumb.png": "previous report",
     }
 
 
@@ -423,24 +426,24 @@ def test_interrupted_first_run_leaves_nothing(tmp_path, monkeypatch):
 
     monkeypatch.setattr(papermill, "execute_notebook", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        rp.run_notebook(OK, tmp_path, {}, exporter=object(), progress=False)
+        rp.run_notebook(OK, tmp_path, {}, progress=False)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_failure_before_any_output_keeps_the_previous_report(tmp_path, monkeypatch):
     import papermill
 
-    for name in ("ok.ipynb", "ok.html", "ok.json", "ok.thumb.png"):
+    for name in ("ok.ipynb", "ok.html", "ok.json"):
         (tmp_path / name).write_text("previous report")
 
     def no_kernel(input_path, output_path, parameters, **kwargs):
         raise RuntimeError("no kernel named python3")
 
     monkeypatch.setattr(papermill, "execute_notebook", no_kernel)
-    result = rp.run_notebook(OK, tmp_path, {}, exporter=object(), progress=False)
+    result = rp.run_notebook(OK, tmp_path, {}, progress=False)
     assert (result.status, result.error, result.html) == ("failed", "RuntimeError: no kernel named python3", None)
     assert {p.name: p.read_text() for p in tmp_path.iterdir()} == dict.fromkeys(
-        ["ok.ipynb", "ok.html", "ok.json", "ok.thumb.png"], "previous report"
+        ["ok.ipynb", "ok.html", "ok.json"], "previous report"
     )
 
 
@@ -470,7 +473,8 @@ def test_report_shows_the_figures_with_mplbackend_agg(tmp_path, monkeypatch):
     code, out, _ = run_cli("report", "--notebooks", PLOTS.parent, "--out", tmp_path, "--no-progress")
     assert code == 0, out
     assert _figures(tmp_path / "plots.ipynb") == [0, 1, 2]
-    assert len(re.findall(r'<img [^>]*src="data:image/png;base64,', (tmp_path / "plots.html").read_text())) == 3
+    images = re.findall(r'<img [^>]*src="(_images/[^"]+\.png)"', (tmp_path / "plots.html").read_text())
+    assert len(images) == 3 and all((tmp_path / i).is_file() for i in images)
 
 
 def test_refresh_shows_the_figures_with_mplbackend_agg(tmp_path, monkeypatch):

@@ -158,7 +158,7 @@ def _sidebar(out: Path, name: str) -> list[str]:
     html = (out / name).read_text(encoding="utf-8")
     nav = html[html.index("bd-docs-nav"):]
     nav = nav[: nav.index("</nav>")]
-    return re.findall(r'<a class="reference internal" href="([^"#]+)', nav)
+    return re.findall(r'<a class="(?:current )?reference internal" href="([^"]+)"', nav)
 
 
 def test_the_sidebar_follows_the_book_order_on_every_page(book):

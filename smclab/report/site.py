@@ -110,6 +110,8 @@ def sphinx_settings(version: str, errata_ids: Sequence[str]) -> dict:
         "html_copy_source": False,
         "html_show_sourcelink": False,
         "html_last_updated_fmt": None,
+        # a summary under each search hit is fetched from the page, which a browser refuses on file://
+        "html_show_search_summary": False,
         # MathJax 2 from the report folder (jupyter-server-mathjax's build, which ships the
         # STIX-Web fonts only); Sphinx writes math as \( \) and \[ \]
         "mathjax_path": MATHJAX_URL,
@@ -123,7 +125,9 @@ def sphinx_settings(version: str, errata_ids: Sequence[str]) -> dict:
         },
         "smartquotes": False,
         "language": "en",
-        "suppress_warnings": ["myst.header", "mystnb.unknown_mime_type"],
+        # app.*: a second build in one process (tests, compare) registers the same nodes again
+        "suppress_warnings": ["myst.header", "mystnb.unknown_mime_type", "app.add_node", "app.add_directive",
+                              "app.add_role", "app.add_generic_role", "app.add_source_parser"],
         "smclab_errata_doc": ERRATA_DOC,
         "smclab_errata_ids": list(errata_ids),
     }
