@@ -435,8 +435,10 @@ def test_cli_rejects_a_bad_rtol(value, capsys):
 def test_cli_writes_the_page_next_to_run_b_by_default(tmp_path):
     a, b = copy_runs(tmp_path)
     code, out, _ = run_cli("compare", a, b)
-    assert code == 0 and out.endswith(f"page: {b / 'compare-a' / 'compare.html'}\n")
+    assert code == 0 and out.endswith(f"page: {b / 'compare-a' / 'compare.html'}\nlinked from: {b / 'run.html'}\n")
     assert (b / "compare-a" / "compare.html").is_file()
+    # RUN_B's site is rebuilt, and its run page links the comparison
+    assert 'class="smclab-compare" href="compare-a/compare.html"' in (b / "run.html").read_text()
 
 
 # --------------------------------------------------------------------------
