@@ -12,14 +12,11 @@ import io
 import json
 import re
 import tomllib
-from html.parser import HTMLParser
 from pathlib import Path
 from types import SimpleNamespace
 
 import nbformat
-import numpy as np
 import pytest
-from matplotlib.image import imread
 
 from smclab import cli
 from smclab import report as rp
