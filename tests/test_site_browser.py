@@ -2,7 +2,7 @@
 
 It reads a site that ``smclab report`` has built, so that it executes nothing
 itself: set ``SMCLAB_SITE`` to the report folder (CI's report check does, right
-after the report run: .ci/run). Without it, or without Chromium, the tests skip.
+after the report run: .ci/run). Without it the tests skip; with it, a missing Chromium fails them.
 ``SMCLAB_SCREENSHOTS=DIR`` also saves the contents, a chapter and a search
 result as PNG files there (docs/img/ holds the README's).
 
@@ -27,15 +27,15 @@ SHOTS = os.environ.get("SMCLAB_SCREENSHOTS")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
-pytestmark = [
-    pytest.mark.skipif(not SITE, reason="SMCLAB_SITE (a report folder with its site) is not set"),
-    pytest.mark.skipif(not Path(CHROMIUM).is_file(), reason=f"no Chromium at {CHROMIUM}"),
-]
+pytestmark = pytest.mark.skipif(not SITE, reason="SMCLAB_SITE (a report folder with its site) is not set")
 
 
 @pytest.fixture(scope="module")
 def browser():
-    playwright = pytest.importorskip("playwright.sync_api")
+    # Asked to check a site (SMCLAB_SITE), a missing browser is a failure, not a skip.
+    assert Path(CHROMIUM).is_file(), f"no Chromium at {CHROMIUM} (apt-get install chromium; .ci/chromium.sh)"
+    assert (Path(SITE) / "index.html").is_file(), f"SMCLAB_SITE={SITE} has no index.html"
+    from playwright import sync_api as playwright
     profile = tempfile.mkdtemp(prefix="smclab-chromium-")
     with playwright.sync_playwright() as p:
         context = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, headless=True, args=ARGS,
