@@ -109,7 +109,10 @@ def test_the_readme_commands_do_what_it_says(ran):
     listing = next(p.stdout for c, p in done.items() if "--list-params 04" in c)
     assert "poles" in listing and "K " in listing  # the parameters the recipe sets exist
     assert (here / "reports" / "index.html").is_file()  # "open reports/index.html"
+    assert (here / "reports" / "search.html").is_file()  # "search"
     assert (here / "reports" / "K8" / "compare-base" / "compare.html").is_file()  # the page it names
+    # "linked from the run page of reports/K8"
+    assert 'href="compare-base/compare.html"' in (here / "reports" / "K8" / "run.html").read_text()
     compare = next(p.stdout for c, p in done.items() if "compare" in c)
     assert re.search(r"^  K\s+2\.0\s+8\.0$", compare, re.M)
 

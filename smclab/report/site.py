@@ -105,6 +105,7 @@ def sphinx_settings(version: str, errata_ids: Sequence[str]) -> dict:
             "show_toc_level": 2,
             "use_download_button": False,
             "use_fullscreen_button": False,
+            "navbar_persistent": [],
         },
         # the executed notebooks are beside the pages already: no copy in _sources/
         "html_copy_source": False,
