@@ -321,6 +321,7 @@ def test_failed_notebook_still_has_its_error_report(fixture_run):
     assert code_cells["after"].execution_count is None and not code_cells["after"].outputs
     html_text = (fixture_run.out / "fails.html").read_text()  # the site's page, marked failed
     assert "deliberate failure in a fixture" in html_text and "This notebook failed in cell [4]" in html_text
+    assert 'href="#papermill-error-cell"' in html_text and 'id="papermill-error-cell"' in html_text
 
 
 def test_other_notebooks_still_complete(fixture_run):

@@ -161,7 +161,8 @@ def header(row: Mapping, book: Mapping, present: set[str]) -> str:
         cell = f" in cell [{row['error_cell']}]" if row.get("error_cell") is not None else ""
         error = (row.get("error") or "failed").replace("`", "'")
         lines += ["```{error}", f"This notebook failed{cell} in this run: `{error}`. Its outputs up to the "
-                  "failing cell are shown below; the [run page](run.md) lists every notebook's status.", "```", ""]
+                  '<a href="#papermill-error-cell">failing cell</a> are shown below; the [run page](run.md) '
+                  "lists every notebook's status.", "```", ""]
     about = book["notebook"].get(row["name"], {})
     facts = []
     if downloads := _downloads(row):
@@ -181,6 +182,11 @@ def site_notebook(executed, row: Mapping, book: Mapping, present: set[str]):
     import nbformat
 
     nb = copy.deepcopy(executed)
+    title_at = next((i for i, c in enumerate(nb.cells) if c.cell_type == "markdown"
+                     and c.source.lstrip().startswith("# ")), 0)
+    # papermill's banner above the title ("An Exception was encountered at In [n]"): the header says it
+    nb.cells = [c for i, c in enumerate(nb.cells)
+                if not (i < title_at and "papermill-error-cell-tag" in c.metadata.get("tags", []))]
     for cell in nb.cells:
         if cell.cell_type == "code" and draws_only(cell):
             tags = cell.metadata.setdefault("tags", [])
@@ -297,7 +303,7 @@ def _write_sources(src: Path, out: Path, rows: Sequence[Mapping], meta: Mapping)
 
 
 def build_site(out_dir: str | os.PathLike, rows: Sequence[Mapping], meta: Mapping, *,
-               jobs: int | None = None) -> list[str]:
+               jobs: int = 1) -> list[str]:
     """Build the book's site into report folder `out_dir` with Sphinx.
 
     Parameters
@@ -310,7 +316,9 @@ def build_site(out_dir: str | os.PathLike, rows: Sequence[Mapping], meta: Mappin
     meta : mapping
         ``generated`` (when) and ``smclab_version``.
     jobs : int, optional
-        Sphinx's parallel processes; default: the CPUs this process may use.
+        Sphinx's parallel processes. One by default: on seven notebooks and two
+        cores, two processes took 9.4-9.7 s against 5.4-7.6 s for one (forking
+        costs more than the reading it shares out).
 
     Returns
     -------
@@ -330,8 +338,6 @@ def build_site(out_dir: str | os.PathLike, rows: Sequence[Mapping], meta: Mappin
     out = Path(out_dir).resolve()
     ensure_mathjax(out)
     shown = [r for r in rows if r.get("ipynb") and (out / r["ipynb"]).is_file()]
-    if jobs is None:
-        jobs = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     settings = sphinx_settings(meta["smclab_version"], [e["id"] for e in errata()])
     messages = io.StringIO()
     nocolor()  # plain warnings, for a log or the terminal alike
