@@ -261,3 +261,13 @@ def test_search_index_holds_the_pages_words(book):
     titles = dict(zip(data["docnames"], data["titles"]))
     assert titles["05_comparative_study"] == "05 · A super-twisting comparison"
     assert "twist" in data["terms"] or "super" in data["terms"]
+
+
+def test_each_page_has_an_on_page_table_of_contents(book):
+    out, _ = book
+    html = (out / "03_sliding_mode_fundamentals.html").read_text(encoding="utf-8")
+    toc = html[html.index('id="pst-page-toc-nav"'):]
+    toc = toc[: toc.index("</nav>")]
+    targets = re.findall(r'href="#([^"]+)"', toc)
+    sections = re.findall(r'<section id="([^"]+)"', html)
+    assert len(targets) >= 3 and set(targets) <= set(sections)
