@@ -19,7 +19,7 @@ from .errors import ReportError
 TEMPLATE_PREFIX = "00_"
 #: Notebooks numbered from this on (``90_errata``) are appendices.
 APPENDIX_FROM = 90
-#: The order of the kinds in the book (the contents page, previous/next links).
+#: The order of the kinds in the book (index.json, and the site for notebooks book.toml does not list).
 KINDS = ("chapter", "appendix", "template")
 #: Tags of the cells papermill adds to an executed notebook.
 RUN_TAGS = {"injected-parameters", "papermill-error-cell-tag"}
