@@ -497,6 +497,19 @@ def test_write_results_puts_units_where_compare_reads_them(tmp_path):
         rp.write_results(path, {"_about": 1}, about={})
 
 
+def test_an_entry_for_a_mapping_describes_what_it_holds_after_any_entry_of_its_own():
+    about = {"T": ("", "coefficients of (4.43)"), "bounds": ("s", "Lyapunov bounds"),
+             "T.T4": ("", "7/5 for a solid ball")}
+    assert cmp.describe("T.T1", about) == ("", "coefficients of (4.43)")
+    assert cmp.describe("T.T4", about) == ("", "7/5 for a solid ball")          # its own entry
+    assert cmp.describe("sta.bounds.optimised P[3]", about) == ("s", "Lyapunov bounds")
+    # a complex number is written as {"imag", "real"}: the pole's entry describes both
+    assert cmp.describe("ismc.poles[0].imag", {})[0] == "1/s"
+    # the quantity's own entry in the fallback table beats a holder's entry in `about`
+    assert cmp.describe("bounds.settling_time", about)[0] == "s"
+    assert cmp.describe("T.settling_time", about)[1].startswith("time after which")
+
+
 def test_cli_atol_and_rtol_zero_list_the_round_off(tmp_path):
     code, out, _ = run_cli("compare", RUN_A, RUN_B, "--out", tmp_path / "page", "--rtol", "0", "--atol", "0")
     assert code == 0

@@ -413,7 +413,10 @@ def describe(path: str, about: Mapping[str, Any] | None = None) -> tuple[str, st
     :data:`smclab.report.units.UNITS`; in each, the full path
     (``laws.FOSMC.simulation.settling_time``) is tried, then the path
     without list indices, then ever shorter tails of it (``settling_time``),
-    so that one entry describes a quantity wherever it is written.
+    so that one entry describes a quantity wherever it is written. Last, the
+    same for the mappings that hold it, nearest first: an entry for a mapping
+    describes its entries (``T`` describes ``T.T1``; ``poles`` the ``real`` and
+    ``imag`` parts of a complex pole).
 
     Examples
     --------
@@ -421,6 +424,8 @@ def describe(path: str, about: Mapping[str, Any] | None = None) -> tuple[str, st
     ('s', 'time to the 2 % band')
     >>> describe("poles[2]", {"poles": "1/s"})
     ('1/s', '')
+    >>> describe("ismc.poles[1].real", {})
+    ('1/s', 'closed-loop poles')
     """
     import re
 
@@ -428,16 +433,20 @@ def describe(path: str, about: Mapping[str, Any] | None = None) -> tuple[str, st
 
     bare = re.sub(r"\[\d+\]", "", path)
     parts = bare.split(".")
-    keys = [path, *(".".join(parts[i:]) for i in range(len(parts)))]
-    for table in (about or {}), UNITS:
-        for key in keys:
-            entry = table.get(key) if isinstance(table, Mapping) else None
-            if isinstance(entry, str):
-                return entry, ""
-            if isinstance(entry, Mapping):
-                return str(entry.get("unit", "")), str(entry.get("meaning", ""))
-            if isinstance(entry, (list, tuple)) and entry:
-                return str(entry[0]), str(entry[1]) if len(entry) > 1 else ""
+    own = [path, *(".".join(parts[i:]) for i in range(len(parts)))]
+    holders = [  # the holding mappings, nearest first, each with its tails
+        ".".join(parts[i:end]) for end in range(len(parts) - 1, 0, -1) for i in range(end)
+    ]
+    for keys in own, holders:  # the quantity's own entry, in either table, before a holder's
+        for table in (about or {}), UNITS:
+            for key in keys:
+                entry = table.get(key) if isinstance(table, Mapping) else None
+                if isinstance(entry, str):
+                    return entry, ""
+                if isinstance(entry, Mapping):
+                    return str(entry.get("unit", "")), str(entry.get("meaning", ""))
+                if isinstance(entry, (list, tuple)) and entry:
+                    return str(entry[0]), str(entry[1]) if len(entry) > 1 else ""
     return "", ""
 
 
