@@ -256,3 +256,21 @@ def test_mismatch_puts_the_input_into_the_controllers_xi2_dot():
     gain = sp.simplify(rate.coeff(u))
     assert sp.simplify(gain - (d12n / P.d12 - (d11n - d12n) / (P.d11 - P.d12))) == 0
     assert sp.simplify(gain.subs({d11n: P.d11, d12n: P.d12})) == 0
+
+
+def test_e53_read_with_the_parenthesis_moved_chains_into_the_torque_law():
+    """(2.8) as printed, vartheta = -m11^-1 (h1 + m12) tau, read as -m11^-1 (h1 + m12 tau) with tau
+    the collocated new input (q2'' = tau): it is the first line of (2.1) solved for q1''. Solved for
+    tau and put into the corrected (2.4), it gives the non-collocated torque law."""
+    m11, m12, m22, h1, h2, th, tau = sp.symbols("m11 m12 m22 h1 h2 vartheta tau")
+    q1dd, q2dd = sp.symbols("q1dd q2dd")
+    first_row = m11 * q1dd + m12 * q2dd + h1  # (2.1), first line, = 0
+    reading = -(h1 + m12 * tau) / m11  # the parenthesis closed after tau
+    assert sp.simplify(sp.solve(first_row.subs(q2dd, tau), q1dd)[0] - reading) == 0
+    tau_new = sp.solve(sp.Eq(th, reading), tau)[0]  # the q2'' that gives q1'' = vartheta
+    torque = (m22 - m12 * m12 / m11) * tau_new + h2 - m12 * h1 / m11  # corrected (2.4), m21 = m12
+    ours = (m12 - m22 * m11 / m12) * th + h2 - m22 * h1 / m12  # NonCollocatedPFL's docstring
+    assert sp.simplify(torque - ours) == 0
+    # and the printed grouping is a different law: a multiple of tau
+    printed = -(h1 + m12) * tau / m11
+    assert sp.simplify(printed - reading) != 0

@@ -248,6 +248,12 @@ class CollocatedPFL(_PFL):
         With ``mechanics(x)`` (the terms of (2.1)), the controller's model.
     kp, kd : float
         Gains of the outer loop on ``q2``, positive.
+    K : array_like, optional
+        A full-state outer loop ``v = -K x`` (``q1`` wrapped) instead of the
+        PD loop on ``q2``: the partially linearised system (2.6) is
+        controllable through ``v`` wherever ``m12 != 0``, so a gain designed
+        on its linearisation (pole placement or LQR) balances the unactuated
+        coordinate too, which the loop on ``q2`` alone cannot.
 
     Notes
     -----
@@ -259,6 +265,22 @@ class CollocatedPFL(_PFL):
 
     name = "PFL (collocated)"
     coordinate = 1
+
+    def __init__(self, model, kp, kd, K=None):
+        super().__init__(model, kp, kd)
+        n = len(model.state_names)
+        self.K = None if K is None else validation.array(self.name, "K", K, length=n, rule="finite")
+
+    def gains(self):
+        return {"kp": self.kp, "kd": self.kd, "K": self.K}
+
+    def outer_loop(self, x):
+        """The new input ``v``: the PD loop on ``q2``, or ``-K x`` with a full-state gain."""
+        if self.K is None:
+            return super().outer_loop(x)
+        dx = np.array(x, dtype=float)
+        dx[0] = wrap_angle(dx[0])
+        return -np.tensordot(self.K, dx, axes=1)
 
     def torque(self, x, v, p=None, ns=np):
         m = self.model.mechanics(x, p, ns)
@@ -373,3 +395,94 @@ class EnergySwingUp(StateLaw):
     def control(self, x):
         pump = np.clip(self.k * self.model.pendulum_energy(x) * x[1], -self.tau_max, self.tau_max)
         return np.where(self.balancing(x), self.balancer.control(x), pump)
+
+
+class CollocatedEnergySwingUp(StateLaw):
+    r"""Energy pumping through the actuated coordinate's acceleration, then a balancer.
+
+    The Åström-Furuta swing-up of a pendulum on a cart: collocated PFL makes
+    the cart's acceleration ``a`` the new input, and
+
+    .. math::
+        a = \mathrm{sat}_{a_{max}}\big(k\,E\,\dot\theta\cos\theta\big) - k_x x - k_v\dot x,
+        \qquad \dot E = -m l\cos\theta\,\dot\theta\,a ,
+
+    so the first term raises a negative pole energy ``E``
+    (``model.pendulum_energy``, zero upright at rest) and the last two keep
+    the cart near the centre of its track. Inside ``|theta| < theta_switch``
+    (wrapped) the `balancer` acts; the switch has no memory.
+
+    Parameters
+    ----------
+    model : Model
+        With ``mechanics``, ``pendulum_energy`` and ``energy_pump_direction``
+        (as :class:`~smclab.models.CartPole`), the controller's model.
+    k : float
+        Pumping gain, positive (m/s^2 per J rad/s).
+    a_max : float
+        Largest pumping acceleration, positive (m/s^2).
+    balancer : StateLaw
+        The law inside the region, e.g. an :class:`LQR`.
+    theta_switch : float
+        Half-width of the region around the top (rad), in ``(0, pi)``.
+    k_x, k_v : float, default 0
+        Centring gains on the cart's position (1/s^2) and speed (1/s), nonnegative.
+
+    Raises
+    ------
+    TypeError
+        If the model lacks those methods or the balancer is not a StateLaw.
+    ValueError
+        If a gain is out of its range.
+    """
+
+    name = "swing-up (collocated)"
+
+    def __init__(self, model, k, a_max, balancer, theta_switch, k_x=0.0, k_v=0.0):
+        super().__init__()
+        for method in ("pendulum_energy", "energy_pump_direction"):
+            if not callable(getattr(model, method, None)):
+                raise TypeError(
+                    f"{self.name}: model = {type(model).__name__} must give {method}(x)"
+                )
+        if not isinstance(balancer, StateLaw):
+            raise TypeError(
+                f"{self.name}: balancer must be a state-feedback law (StateLaw), "
+                f"got {type(balancer).__name__}"
+            )
+        self.model, self.balancer = _mechanical(self.name, model), balancer
+        self.n_states = balancer.n_states
+        self.pfl = CollocatedPFL(model, kp=1.0, kd=1.0)
+        self.k = validation.scalar(self.name, "k", k)
+        self.a_max = validation.scalar(self.name, "a_max", a_max)
+        self.theta_switch = validation.scalar(self.name, "theta_switch", theta_switch)
+        if self.theta_switch >= np.pi:
+            raise ValueError(f"{self.name}: theta_switch = {theta_switch:g} must be below pi")
+        self.k_x = validation.scalar(self.name, "k_x", k_x, rule="nonnegative")
+        self.k_v = validation.scalar(self.name, "k_v", k_v, rule="nonnegative")
+
+    def polynomial(self):
+        """The balancer's closed loop (the pumping phase has no linear one)."""
+        return self.balancer.polynomial()
+
+    def gains(self):
+        return {
+            "k": self.k,
+            "a_max": self.a_max,
+            "theta_switch": self.theta_switch,
+            "k_x": self.k_x,
+            "k_v": self.k_v,
+        }
+
+    def balancing(self, x):
+        """Whether the balancer acts at state(s) ``x`` (the switching rule)."""
+        return np.abs(wrap_angle(x[0])) < self.theta_switch
+
+    def acceleration(self, x):
+        """The cart acceleration the pumping phase asks for."""
+        pump = self.k * self.model.pendulum_energy(x) * self.model.energy_pump_direction(x)
+        return np.clip(pump, -self.a_max, self.a_max) - self.k_x * x[2] - self.k_v * x[3]
+
+    def control(self, x):
+        force = self.pfl.torque(x, self.acceleration(x))
+        return np.where(self.balancing(x), self.balancer.control(x), force)

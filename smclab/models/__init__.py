@@ -2,6 +2,7 @@
 
 from .ball_beam import BallBeam
 from .base import Constraint, Model, SymbolicModel
+from .cartpole import CartPole, CartPoleParams
 from .inertia_wheel import InertiaWheelPendulum
 from .integrator import Integrator
 from .pendulum import Pendulum
@@ -16,4 +17,6 @@ __all__ = [
     "InertiaWheelPendulum",
     "Integrator",
     "Tora",
+    "CartPole",
+    "CartPoleParams",
 ]

@@ -1,0 +1,167 @@
+"""Cart-pole (Section 2.1.1 lists it among the collocated-PFL applications): a pendulum
+on a cart that a force moves along a track, the coupling ``m12 = m l cos(theta)``
+depending on the state."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..params import ParameterSet
+from .base import Constraint, Model
+from .inertia_wheel import Mechanics
+
+__all__ = ["CartPole", "CartPoleParams"]
+
+
+@dataclass(frozen=True)
+class CartPoleParams(ParameterSet):
+    """Cart-pole with the pendulum's mass at the top of a massless rod (Ogata's example),
+    from ``data/cartpole_params.csv``, with the rig's limits.
+
+    ``F_max`` (N) is the actuator's force limit and ``x_max`` (m) the track's half
+    length; they are limits, not dynamics, and every run of the plant should
+    use them (``simulate(..., u_max=p.F_max)``; the track is a model constraint).
+
+    Attributes
+    ----------
+    g : float
+        Gravitational acceleration, m/s^2.
+    M, m : float
+        Cart mass and pendulum (point) mass, kg.
+    l : float
+        Pivot-to-mass length, m.
+    F_max : float
+        Force limit, N.
+    x_max : float
+        Track half length, m.
+    """
+
+    _table = "cartpole_params.csv"
+
+    g: float
+    M: float
+    m: float
+    l: float  # noqa: E741  (the textbook's symbol)
+    F_max: float
+    x_max: float
+
+
+class CartPole(Model):
+    r"""Cart-pole, state ``(theta, theta', x, x')``, force input ``F`` on the cart.
+
+    ``theta`` is the pole's angle from the upright (positive when the mass is on
+    the side of positive ``x``), ``x`` the cart's position. With ``q1 = theta``
+    (unactuated) and ``q2 = x`` (actuated) the equations have the form (2.1):
+
+    .. math::
+        m l^2\ddot\theta + m l\cos\theta\,\ddot x - m g l\sin\theta = 0,\qquad
+        m l\cos\theta\,\ddot\theta + (M + m)\ddot x - m l\sin\theta\,\dot\theta^2 = F .
+
+    The inertial coupling ``m12 = m l cos(theta)`` vanishes at ``theta = +-pi/2``
+    (pole horizontal): non-collocated PFL exists only for ``|theta| < pi/2``,
+    collocated PFL everywhere. The output is the cart position ``x`` (relative
+    degree 2, with the pole as its zero dynamics).
+
+    Parameters
+    ----------
+    params : CartPoleParams, optional
+        Default: ``data/cartpole_params.csv``.
+    track : bool, default True
+        Stop a run whose cart leaves ``|x| < x_max``.
+
+    Raises
+    ------
+    TypeError
+        If `track` is not a bool (or `params` not a CartPoleParams).
+    """
+
+    state_names = ("theta", "theta_dot", "x", "x_dot")
+    state_units = ("rad", "rad/s", "m", "m/s")
+    input_name = "F"
+    output_name = "x"
+    params_class = CartPoleParams
+
+    def __init__(self, params=None, track=True):
+        super().__init__(params)
+        if not isinstance(track, bool):
+            raise TypeError(f"CartPole: track = {track!r} must be True or False")
+        self.track = track
+
+    def mechanics(self, x, p=None, ns=np):
+        """The inertia matrix and bias terms of (2.1) at state(s) ``x``, ``q = (theta, x)``.
+
+        Parameters
+        ----------
+        x : array_like
+            State(s), shape ``(4,)`` or ``(4, N)``.
+        p : CartPoleParams, optional
+            Default: the model's (sympy symbols for a symbolic check).
+        ns : module, default numpy
+            Namespace of ``sin`` and ``cos``.
+
+        Returns
+        -------
+        Mechanics
+            ``m11 = m l^2``, ``m12 = m l cos(theta)``, ``m22 = M + m``,
+            ``h1 = -m g l sin(theta)``, ``h2 = -m l sin(theta) theta'^2``.
+        """
+        p = self.params if p is None else p
+        s, c = ns.sin(x[0]), ns.cos(x[0])
+        ml = p.m * p.l
+        return Mechanics(
+            ml * p.l + 0 * x[0], ml * c, p.M + p.m + 0 * x[0], -ml * p.g * s, -ml * s * x[1] * x[1]
+        )
+
+    def vector_field(self, x, u, p, ns):
+        m = self.mechanics(x, p, ns)
+        det = m.m11 * m.m22 - m.m12 * m.m12
+        theta_ddot = (-m.m22 * m.h1 - m.m12 * (u - m.h2)) / det
+        x_ddot = (m.m12 * m.h1 + m.m11 * (u - m.h2)) / det
+        return (x[1], theta_ddot, x[3], x_ddot)
+
+    def output(self, x, p=None, ns=np):
+        return x[2]
+
+    def pendulum_energy(self, x, p=None):
+        """Energy of the pole, zero upright at rest, ``-2 m g l`` hanging at rest.
+
+        ``E = m l^2 theta'^2 / 2 + m g l (cos(theta) - 1)``; along the model
+        ``E' = -m l cos(theta) theta' x''``: the cart's acceleration pumps it.
+
+        Parameters
+        ----------
+        x : array_like
+            State(s).
+        p : CartPoleParams, optional
+            Default: the model's.
+
+        Returns
+        -------
+        float or ndarray
+        """
+        p = self.params if p is None else p
+        return 0.5 * p.m * p.l**2 * x[1] ** 2 + p.m * p.g * p.l * (np.cos(x[0]) - 1)
+
+    def energy_pump_direction(self, x):
+        """``theta' cos(theta)``: ``E' = -m l x'' theta' cos(theta)``, so a cart
+        acceleration ``k E theta' cos(theta)`` raises a negative ``E``."""
+        return x[1] * np.cos(x[0])
+
+    @cached_property
+    def constraints(self):
+        if not self.track:
+            return ()
+        x_max = self.params.x_max
+        return (
+            Constraint(
+                "cart on the track",
+                f"|x| < x_max = {float(np.max(x_max)):g} m",
+                "x",
+                "m",
+                quantity=lambda x: x[2],
+                holds=lambda pos: np.abs(pos) < x_max,
+            ),
+        )

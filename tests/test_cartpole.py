@@ -1,0 +1,88 @@
+"""The cart-pole: equations against a Lagrangian written here, the linearisation against
+Ogata's printed entries, both PFLs, and the swing-up under the force and track limits."""
+
+import control
+import numpy as np
+import pytest
+import sympy as sp
+
+import smclab
+from smclab.laws import LQR, CollocatedPFL, NonCollocatedPFL
+from smclab.laws.classical import CollocatedEnergySwingUp, wrap_angle
+from smclab.models import CartPole, CartPoleParams
+
+S = CartPoleParams.symbols()
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return CartPole()
+
+
+def lagrangian_accelerations():
+    """theta'', x'' from T and V of a point mass m at l on a massless rod, cart M, force F."""
+    t = sp.Symbol("t")
+    th, xc = sp.Function("th")(t), sp.Function("xc")(t)
+    F = sp.Symbol("F", real=True)
+    px, pz = xc + S.l * sp.sin(th), S.l * sp.cos(th)  # the mass, theta from the upright
+    T = S.M * xc.diff(t) ** 2 / 2 + S.m * (px.diff(t) ** 2 + pz.diff(t) ** 2) / 2
+    L = T - S.m * S.g * pz
+    eqs = [L.diff(q.diff(t)).diff(t) - L.diff(q) - f for q, f in ((th, 0), (xc, F))]
+    acc = sp.solve(eqs, [th.diff(t, 2), xc.diff(t, 2)], dict=True)[0]
+    xs = sp.symbols("x1:5", real=True)
+    sub = {th.diff(t): xs[1], xc.diff(t): xs[3], th: xs[0], xc: xs[2]}
+    return xs, F, [acc[th.diff(t, 2)].subs(sub), acc[xc.diff(t, 2)].subs(sub)]
+
+
+def test_equations_match_the_lagrangian(plant):
+    xs, F, (th_dd, x_dd) = lagrangian_accelerations()
+    x, u, field, _ = plant.equations
+    to_ours = dict(zip(xs, x)) | {F: u}
+    assert sp.simplify(field[1] - th_dd.subs(to_ours)) == 0
+    assert sp.simplify(field[3] - x_dd.subs(to_ours)) == 0
+    assert field[0] == x[1] and field[2] == x[3]
+
+
+def test_linearisation_has_ogatas_entries(plant):
+    # Ogata, Modern Control Engineering, inverted pendulum on a cart (M = 2 kg, m = 0.1 kg,
+    # l = 0.5 m), state (theta, theta', x, x'): A21 = 20.601, A41 = -0.4905, B = (0, -1, 0, 0.5)
+    lin = control.linearize(plant.to_nlsys(), np.zeros(4), [0.0])
+    A, B = np.asarray(lin.A), np.asarray(lin.B).ravel()
+    expected_A = np.array([[0, 1, 0, 0], [20.601, 0, 0, 0], [0, 0, 0, 1], [-0.4905, 0, 0, 0]])
+    np.testing.assert_allclose(A, expected_A, atol=1e-4)
+    np.testing.assert_allclose(B, [0, -1, 0, 0.5], atol=1e-6)
+
+
+def test_both_pfls_make_the_chosen_acceleration_the_new_input(plant):
+    x, u, field, _ = plant.equations
+    v = sp.Symbol("v", real=True)
+    colloc = CollocatedPFL(plant, kp=1.0, kd=1.0).torque(x, v, S, sp)
+    assert sp.simplify(field[3].subs(u, colloc) - v) == 0  # x'' = v, the cart's acceleration
+    noncol = NonCollocatedPFL(plant, kp=1.0, kd=1.0).torque(x, v, S, sp)
+    assert sp.simplify(field[1].subs(u, noncol) - v) == 0  # theta'' = v, the pole's
+    # non-collocated PFL divides by m12 = m l cos(theta): singular with the pole horizontal
+    assert sp.simplify(sp.denom(sp.together(noncol)).subs(x[0], sp.pi / 2)) == 0
+    assert sp.simplify(sp.denom(sp.together(colloc)).subs(x[0], sp.pi / 2)) != 0
+
+
+def test_the_track_limit_stops_a_run(plant):
+    law = LQR(plant, Q=[1, 1, 1, 1], R=1.0)
+    res = smclab.simulate(plant, law, [0.0, 0.0, 0.0, 5.0], 2.0, Ts=0.001)
+    assert not res.ok and "track" in str(res.status)
+    with pytest.raises(TypeError, match="track"):
+        CartPole(track="yes")
+
+
+def test_swing_up_reaches_the_top_from_the_bottom_under_the_limits(plant):
+    p = plant.params
+    balancer = LQR(plant, Q=[100, 1, 10, 1], R=1.0)
+    law = CollocatedEnergySwingUp(plant, k=20.0, a_max=3.0, balancer=balancer, theta_switch=0.3,
+                                  k_x=1.0, k_v=2.0)
+    # at rest 0.01 rad from hanging down (exactly at pi only round-off would start the swing)
+    res = smclab.simulate(plant, law, [np.pi - 0.01, 0.0, 0.0, 0.0], 10.0, Ts=0.001, u_max=p.F_max)
+    assert res.ok, res.status  # never left the track
+    assert np.max(np.abs(res.u)) <= p.F_max
+    assert np.max(np.abs(res.x[2])) < p.x_max
+    last = res.t >= 9.0
+    assert np.all(np.abs(wrap_angle(res.x[0, last])) < 1e-2)  # upright over the last second
+    assert np.all(np.abs(wrap_angle(res.x[0, res.t <= 1.0])) > 2.5)  # it did start at the bottom
