@@ -76,8 +76,9 @@ def test_the_track_limit_stops_a_run(plant):
 def test_swing_up_reaches_the_top_from_the_bottom_under_the_limits(plant):
     p = plant.params
     balancer = LQR(plant, Q=[100, 1, 10, 1], R=1.0)
-    law = CollocatedEnergySwingUp(plant, k=20.0, a_max=3.0, balancer=balancer, theta_switch=0.3,
-                                  k_x=1.0, k_v=2.0)
+    law = CollocatedEnergySwingUp(
+        plant, k=20.0, a_max=3.0, balancer=balancer, theta_switch=0.3, k_x=1.0, k_v=2.0
+    )
     # at rest 0.01 rad from hanging down (exactly at pi only round-off would start the swing)
     res = smclab.simulate(plant, law, [np.pi - 0.01, 0.0, 0.0, 0.0], 10.0, Ts=0.001, u_max=p.F_max)
     assert res.ok, res.status  # never left the track
@@ -86,3 +87,30 @@ def test_swing_up_reaches_the_top_from_the_bottom_under_the_limits(plant):
     last = res.t >= 9.0
     assert np.all(np.abs(wrap_angle(res.x[0, last])) < 1e-2)  # upright over the last second
     assert np.all(np.abs(wrap_angle(res.x[0, res.t <= 1.0])) > 2.5)  # it did start at the bottom
+
+
+def _distribution_ranks(model, point):
+    """Ranks of (g, ad_f g, ad_f^2 g) and of it with [g, ad_f g] added, at a numeric point."""
+    x, u, field, _ = model.equations
+    X = sp.Matrix(x)
+    f = sp.Matrix([e.subs(u, 0) for e in field])
+    g = sp.Matrix([sp.diff(e, u) for e in field])
+
+    def bracket(a, b):
+        return b.jacobian(X) * a - a.jacobian(X) * b
+
+    ad1 = bracket(f, g)
+    ad2 = bracket(f, ad1)
+    values = {
+        **dict(zip(x, point)),
+        **{sp.Symbol(k, positive=True): float(v) for k, v in model.params.as_dict().items()},
+    }
+    span = np.array(sp.Matrix.hstack(g, ad1, ad2).subs(values).evalf(), dtype=float)
+    extra = np.array(bracket(g, ad1).subs(values).evalf(), dtype=float)
+    return np.linalg.matrix_rank(span), np.linalg.matrix_rank(np.hstack([span, extra]))
+
+
+def test_no_output_of_full_relative_degree_while_the_iwp_has_one(plant):
+    # exact feedback linearisation (Isidori, Thm. 4.2.3) needs span{g, ad_f g, ad_f^2 g} involutive
+    assert _distribution_ranks(plant, (0.1, 0.2, 0.0, 0.0)) == (3, 4)
+    assert _distribution_ranks(smclab.InertiaWheelPendulum(), (0.1, 0.2, 0.0, 0.0)) == (3, 3)
