@@ -274,3 +274,20 @@ def test_e53_read_with_the_parenthesis_moved_chains_into_the_torque_law():
     # and the printed grouping is a different law: a multiple of tau
     printed = -(h1 + m12) * tau / m11
     assert sp.simplify(printed - reading) != 0
+
+
+def test_collocated_pfl_balances_with_a_full_state_outer_loop_but_not_on_q2_alone():
+    plant = smclab.InertiaWheelPendulum()
+    p = plant.params
+    # (2.6) linearised with v = q2'' as input: controllable through v since g = -m12/m11 != 0
+    A = np.array([[0, 1, 0, 0], [p.mgl / p.d11, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 0]])
+    B = np.array([[0.0], [-p.d12 / p.d11], [0.0], [1.0]])
+    assert np.linalg.matrix_rank(control.ctrb(A, B)) == 4
+    K = np.asarray(control.place(A, B, [-6.0, -7.0, -8.0, -9.0])).ravel()
+    x0 = [0.1, 0.0, 0.0, 0.0]
+    full = smclab.simulate(plant, CollocatedPFL(plant, kp=100.0, kd=20.0, K=K), x0, 6.0, Ts=1e-3)
+    assert full.ok and abs(full.x[0, -1]) < 1e-3 and abs(full.x[3, -1]) < 1e-2
+    pd = smclab.simulate(plant, CollocatedPFL(plant, kp=100.0, kd=20.0), x0, 6.0, Ts=1e-3)
+    assert not pd.ok  # the pendulum falls past the horizontal
+    with pytest.raises(ValueError, match="K"):
+        CollocatedPFL(plant, kp=1.0, kd=1.0, K=[1.0, 2.0])

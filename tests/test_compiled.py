@@ -220,3 +220,20 @@ def test_a_second_interpreter_loads_the_compiled_loop_from_the_cache(tmp_path):
     assert hits_misses() == (0, 1)
     assert hits_misses() == (1, 0)
     assert list(tmp_path.glob("kernels/smclab_*.py")) and (tmp_path / "numba").is_dir()
+
+
+def test_the_cart_pole_runs_compiled_on_its_cart_position():
+    """The cart-pole has no output of full relative degree; on the cart position (relative degree
+    2) a smooth law agrees to round-off, and a run pushed off the track stops at the same sample."""
+    from smclab.models import CartPole
+
+    plant = CartPole()
+    law = smclab.PolePlacement.from_poles([-2.0, -3.0], reference=0.1)
+    a, b = _both(plant, law, [0.0, 0.0, 0.0, 0.0], 0.5, 1e-3)
+    assert a.ok and b.ok
+    np.testing.assert_allclose(b.x, a.x, atol=1e-9)
+    np.testing.assert_allclose(b.u, a.u, atol=1e-9)
+    far = smclab.PolePlacement.from_poles([-2.0, -3.0], reference=5.0)   # beyond x_max = 1 m
+    a, b = _both(plant, far, np.zeros((4, 2)), 3.0, 1e-3)
+    assert _statuses(a) == _statuses(b)
+    assert all("track" in str(s) for s in _statuses(a))
