@@ -256,3 +256,38 @@ def test_mismatch_puts_the_input_into_the_controllers_xi2_dot():
     gain = sp.simplify(rate.coeff(u))
     assert sp.simplify(gain - (d12n / P.d12 - (d11n - d12n) / (P.d11 - P.d12))) == 0
     assert sp.simplify(gain.subs({d11n: P.d11, d12n: P.d12})) == 0
+
+
+def test_e53_read_with_the_parenthesis_moved_chains_into_the_torque_law():
+    """(2.8) as printed, vartheta = -m11^-1 (h1 + m12) tau, read as -m11^-1 (h1 + m12 tau) with tau
+    the collocated new input (q2'' = tau): it is the first line of (2.1) solved for q1''. Solved for
+    tau and put into the corrected (2.4), it gives the non-collocated torque law."""
+    m11, m12, m22, h1, h2, th, tau = sp.symbols("m11 m12 m22 h1 h2 vartheta tau")
+    q1dd, q2dd = sp.symbols("q1dd q2dd")
+    first_row = m11 * q1dd + m12 * q2dd + h1  # (2.1), first line, = 0
+    reading = -(h1 + m12 * tau) / m11  # the parenthesis closed after tau
+    assert sp.simplify(sp.solve(first_row.subs(q2dd, tau), q1dd)[0] - reading) == 0
+    tau_new = sp.solve(sp.Eq(th, reading), tau)[0]  # the q2'' that gives q1'' = vartheta
+    torque = (m22 - m12 * m12 / m11) * tau_new + h2 - m12 * h1 / m11  # corrected (2.4), m21 = m12
+    ours = (m12 - m22 * m11 / m12) * th + h2 - m22 * h1 / m12  # NonCollocatedPFL's docstring
+    assert sp.simplify(torque - ours) == 0
+    # and the printed grouping is a different law: a multiple of tau
+    printed = -(h1 + m12) * tau / m11
+    assert sp.simplify(printed - reading) != 0
+
+
+def test_collocated_pfl_balances_with_a_full_state_outer_loop_but_not_on_q2_alone():
+    plant = smclab.InertiaWheelPendulum()
+    p = plant.params
+    # (2.6) linearised with v = q2'' as input: controllable through v since g = -m12/m11 != 0
+    A = np.array([[0, 1, 0, 0], [p.mgl / p.d11, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 0]])
+    B = np.array([[0.0], [-p.d12 / p.d11], [0.0], [1.0]])
+    assert np.linalg.matrix_rank(control.ctrb(A, B)) == 4
+    K = np.asarray(control.place(A, B, [-6.0, -7.0, -8.0, -9.0])).ravel()
+    x0 = [0.1, 0.0, 0.0, 0.0]
+    full = smclab.simulate(plant, CollocatedPFL(plant, kp=100.0, kd=20.0, K=K), x0, 6.0, Ts=1e-3)
+    assert full.ok and abs(full.x[0, -1]) < 1e-3 and abs(full.x[3, -1]) < 1e-2
+    pd = smclab.simulate(plant, CollocatedPFL(plant, kp=100.0, kd=20.0), x0, 6.0, Ts=1e-3)
+    assert not pd.ok  # the pendulum falls past the horizontal
+    with pytest.raises(ValueError, match="K"):
+        CollocatedPFL(plant, kp=1.0, kd=1.0, K=[1.0, 2.0])
