@@ -30,6 +30,8 @@ _EXPORTS = {
     "BallBeam": "models",
     "Pendulum": "models",
     "InertiaWheelPendulum": "models",
+    "CartPole": "models",
+    "CartPoleParams": "models",
     "Integrator": "models",
     "Model": "models",
     "BallBeamParams": "params",
@@ -86,6 +88,8 @@ __all__ = [
     "BallBeam",
     "Pendulum",
     "InertiaWheelPendulum",
+    "CartPole",
+    "CartPoleParams",
     "Integrator",
     "Model",
     "BallBeamParams",
@@ -149,7 +153,15 @@ if TYPE_CHECKING:  # what the names are, for type checkers and IDEs
         chain_of_integrators,
         place_gains,
     )
-    from .models import BallBeam, InertiaWheelPendulum, Integrator, Model, Pendulum
+    from .models import (
+        BallBeam,
+        CartPole,
+        CartPoleParams,
+        InertiaWheelPendulum,
+        Integrator,
+        Model,
+        Pendulum,
+    )
     from .normal_form import CanonicalForm, NormalForm
     from .params import BallBeamParams, InertiaWheelParams, PendulumParams
     from .reference import Constant, Piecewise, Sinusoid

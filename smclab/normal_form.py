@@ -91,7 +91,22 @@ class CanonicalModel:
 
 
 def lie_derivative(expr, field, x):
-    """``L_field expr = (d expr / dx) field`` for sympy ``expr`` and column ``field``."""
+    """``L_field expr = (d expr / dx) field`` for sympy ``expr`` and column ``field``.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        A function of the state.
+    field : sequence of sympy.Expr
+        The vector field, one entry per state.
+    x : sequence of sympy.Symbol
+        The state's symbols, in the order of `field`.
+
+    Returns
+    -------
+    sympy.Expr
+        The Lie derivative (not simplified).
+    """
     return sum((sp.diff(expr, xi) * fi for xi, fi in zip(x, field)), sp.Integer(0))
 
 

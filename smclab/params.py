@@ -143,6 +143,15 @@ class BallBeamParams(ParameterSet):
 
     ``T4 = 7/5`` is ``1 + J_b/(m r_b^2)`` for a solid ball (``J_b = 2/5 m r_b^2``)
     rolling without slipping, which is where the thesis' constant comes from.
+
+    Parameters
+    ----------
+    g, m, M, L, R_m, J_m, C_m, C_g, d, J_1, C_b : float or ndarray
+        Table 4.1's symbols, in the units ``data/ball_beam_params.csv`` gives:
+        gravity (m/s^2), ball and beam masses (kg), beam length (m), motor
+        resistance (Ohm), inertia and torque constant, gear ratio, arm radius
+        (m), beam inertia (kg m^2) and back-emf constant. Arrays of shape
+        ``(N,)`` give one plant per run of a batch.
     """
 
     _table = "ball_beam_params.csv"
@@ -185,6 +194,19 @@ class BallBeamFriction(ParameterSet):
     resistance coefficient, a force ``mu_r m g cos(beta)`` against the rolling
     direction, smoothed over ``v_r`` (unmatched). See
     :meth:`smclab.models.BallBeam.friction_forces`.
+
+    Parameters
+    ----------
+    b_j : float
+        Viscous friction at the joint, in units of ``rho`` per rad/s (>= 0).
+    tau_c : float
+        Coulomb friction at the joint, in units of ``rho`` (>= 0).
+    v_j : float
+        Smoothing velocity of the Coulomb term, rad/s (positive).
+    mu_r : float
+        Rolling-resistance coefficient of the ball (>= 0).
+    v_r : float
+        Smoothing velocity of the rolling resistance, m/s (positive).
     """
 
     _table = "ball_beam_friction.csv"
@@ -205,7 +227,17 @@ class BallBeamFriction(ParameterSet):
 
 @dataclass(frozen=True)
 class PendulumParams(ParameterSet):
-    """Simple pendulum (3.8): mass, length and gravity (values chosen by smclab)."""
+    """Simple pendulum (3.8): mass, length and gravity (values chosen by smclab).
+
+    Parameters
+    ----------
+    g : float
+        Gravitational acceleration, m/s^2.
+    m : float
+        Bob mass, kg.
+    l : float
+        Rod length, m.
+    """
 
     _table = "pendulum_params.csv"
 
@@ -220,6 +252,20 @@ class InertiaWheelParams(ParameterSet):
 
     Derived: ``d11 = m1 lc1^2 + m2 l1^2 + I1 + I2`` and ``d12 = I2`` (inertia
     matrix entries) and ``mgl = (m1 lc1 + m2 l1) g`` (gravity torque).
+    ``tau_max`` is the motor's torque limit (N m), a limit rather than
+    dynamics: every run of the plant clips to it (``simulate(..., u_max=p.tau_max)``).
+
+    Parameters
+    ----------
+    g : float
+        Gravitational acceleration, m/s^2.
+    m_1, l_1, l_c1, I_1 : float
+        Pendulum mass (kg), pivot-to-wheel distance (m), pivot-to-centre-of-mass
+        distance (m) and moment of inertia about its centre of mass (kg m^2).
+    m_2, I_2 : float
+        Wheel mass (kg) and moment of inertia (kg m^2).
+    tau_max : float
+        The motor's torque limit, N m.
     """
 
     _table = "inertia_wheel_params.csv"
@@ -232,6 +278,7 @@ class InertiaWheelParams(ParameterSet):
     I_1: float
     m_2: float
     I_2: float
+    tau_max: float
     d11: float = field(init=False, repr=False)
     d12: float = field(init=False, repr=False)
     mgl: float = field(init=False, repr=False)
@@ -248,7 +295,21 @@ class InertiaWheelParams(ParameterSet):
 @dataclass(frozen=True)
 class ToraParams(ParameterSet):
     """TORA (translational oscillator with a rotational actuator): the benchmark rig of
-    Bupp, Bernstein and Coppola (1998), from ``data/tora_params.csv``."""
+    Bupp, Bernstein and Coppola (1998), from ``data/tora_params.csv``.
+
+    Parameters
+    ----------
+    M : float
+        Cart (platform) mass, kg.
+    m : float
+        Eccentric (proof) mass, kg.
+    e : float
+        Eccentricity of the proof mass, m.
+    I_p : float
+        Moment of inertia of the proof mass about its centre of mass, kg m^2.
+    k : float
+        Spring stiffness, N/m.
+    """
 
     _table = "tora_params.csv"
 

@@ -463,7 +463,8 @@ def template_runs(tmp_path_factory):
 
 def test_template_runs_differ_in_k_and_the_results_it_moved(template_runs):
     root, out, html = template_runs
-    a, b = (json.loads((root / run / "00_template.json").read_text()) for run in ("default", "K8"))
+    a, b = ({k: v for k, v in json.loads((root / run / "00_template.json").read_text()).items()
+             if k != cmp.ABOUT_KEY} for run in ("default", "K8"))    # the notebook's units are not results
     (entry,) = json.loads((root / "default" / rp.INDEX_JSON).read_text())["notebooks"]
     default_k = next(p["default"] for p in entry["parameters"] if p["name"] == "K")
     moved = [key for key in a if a[key] != b[key]]  # the JSON is flat: its keys are the paths

@@ -24,11 +24,7 @@ import smclab
 EXCLUDED = ("smclab.report", "smclab.cli", "smclab.__main__", "smclab._nbval_setup")
 
 #: Modules whose public callables do not all follow the rule yet.
-PENDING = {
-    "smclab.gains", "smclab.laws.adaptive", "smclab.laws.antiwindup", "smclab.laws.classical",
-    "smclab.laws.terminal_ismc", "smclab.metrics", "smclab.models.ball_beam",
-    "smclab.normal_form", "smclab.params", "smclab.plots",
-}
+PENDING = {"smclab.gains", "smclab.metrics", "smclab.plots"}
 
 
 def _modules():

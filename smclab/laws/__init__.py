@@ -5,7 +5,14 @@ from .adaptive import AdaptiveISMC
 from .antiwindup import AntiWindupISMC
 from .base import Law, LawOutput, SurfaceLaw
 from .cascade import CascadeForm, CascadeISMC, CascadeModel
-from .classical import LQR, CollocatedPFL, EnergySwingUp, NonCollocatedPFL, StateLaw
+from .classical import (
+    LQR,
+    CollocatedEnergySwingUp,
+    CollocatedPFL,
+    EnergySwingUp,
+    NonCollocatedPFL,
+    StateLaw,
+)
 from .fosmc import FOSMC
 from .ftsmc import FTSMC
 from .ismc import ISMC
@@ -36,4 +43,5 @@ __all__ = [
     "CollocatedPFL",
     "NonCollocatedPFL",
     "EnergySwingUp",
+    "CollocatedEnergySwingUp",
 ]

@@ -44,6 +44,8 @@ class AdaptiveISMC(ISMCVariant):
         ``Kbar`` (positive), in 1/s per unit of ``sigma``.
     epsilon : float
         Width ``eps`` of the band (positive), in units of ``sigma``.
+    reference, strict
+        See :class:`~smclab.laws.base.Law`.
     """
 
     name = "ISMC adaptive"

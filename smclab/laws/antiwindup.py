@@ -42,6 +42,8 @@ class AntiWindupISMC(ISMCVariant):
     u_max : float
         The actuator limit the law knows (positive); the law's input never exceeds
         it, so simulating with the same ``u_max`` changes nothing.
+    reference, strict
+        See :class:`~smclab.laws.base.Law`.
 
     Notes
     -----

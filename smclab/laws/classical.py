@@ -23,7 +23,18 @@ __all__ = ["StateLaw", "LQR", "CollocatedPFL", "NonCollocatedPFL", "EnergySwingU
 
 
 def wrap_angle(q):
-    """An angle (rad) brought into ``[-pi, pi)``, elementwise."""
+    """An angle (rad) brought into ``[-pi, pi)``, elementwise.
+
+    Parameters
+    ----------
+    q : float or array_like
+        Angles, rad.
+
+    Returns
+    -------
+    float or ndarray
+        ``q`` plus the multiple of ``2 pi`` that lands it in ``[-pi, pi)``.
+    """
     return np.mod(np.asarray(q, dtype=float) + np.pi, 2 * np.pi) - np.pi
 
 

@@ -19,6 +19,23 @@ def homogeneous_exponents(n, alpha):
     (Bhat and Bernstein, "Geometric homogeneity with applications to finite-time
     stability", Math. Control Signals Systems 17, 2005, Prop. 8.1).
 
+    Parameters
+    ----------
+    n : int
+        Length of the chain of integrators, ``>= 1``.
+    alpha : float
+        ``alpha_n``, in ``(0, 1)``.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``(alpha_1, ..., alpha_n)``.
+
+    Raises
+    ------
+    ValueError
+        If `n` is not an integer ``>= 1`` or `alpha` is not in ``(0, 1)``.
+
     Examples
     --------
     >>> homogeneous_exponents(2, 2 / 3).round(4).tolist()
@@ -54,6 +71,8 @@ class TerminalISMC(ISMCVariant):
         As :class:`~smclab.laws.ismc.ISMC`.
     alpha : float
         In ``(0, 1)``; close to 1 (e.g. 0.8-0.95) for the theorem to apply.
+    reference, strict
+        See :class:`~smclab.laws.base.Law`.
     """
 
     name = "ISMC terminal"

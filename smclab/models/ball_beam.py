@@ -28,6 +28,10 @@ class BallBeam(Model):
         Keep the centripetal term ``r beta'^2 / T4`` of (4.42) in the ball's
         acceleration. The thesis' state-space model (4.44), on which its
         controllers are designed, drops it.
+    friction : None, bool or BallBeamFriction, default None
+        Joint and rolling friction, which (4.42) leaves out: ``True`` takes
+        ``data/ball_beam_friction.csv`` (:class:`~smclab.params.BallBeamFriction`);
+        ``None`` or ``False``, none (the model is then (4.44) bit for bit).
 
     Notes
     -----
