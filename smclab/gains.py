@@ -12,6 +12,7 @@ switching gain.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 from . import validation
@@ -134,6 +135,52 @@ class GainSet:
             f"{done} reversed" if self.reading == "printed" else f"{self.reading}; {done} reversed"
         )
         return GainSet(self.table, self.law, self.setting, values, self.source, reading)
+
+    def replace(self, **values):
+        """The same row with some of its columns set, e.g. ``gs.replace(c1=20.0, K=8.0)``.
+
+        What a notebook's parameters change: the values replace the row's (in the
+        reading it is in, so ``c1`` of a reversed row is the reversed row's ``c1``), and
+        :attr:`reading` says which columns were set. The law's own checks (Hurwitz,
+        ``p < q`` ...) apply when :meth:`make_law` builds it.
+
+        Parameters
+        ----------
+        **values : float
+            Column names (``c1`` .. ``c3``, ``k1`` .. ``k4``, ``alpha``, ``beta``, ``p``,
+            ``q``, ``K``) and their new values; None leaves a column as it is.
+
+        Returns
+        -------
+        GainSet
+
+        Raises
+        ------
+        ValueError
+            For a column the law has no place for, or a value that is not a number.
+
+        Examples
+        --------
+        >>> gs = gain_set("5.1", "FTSMC", "simulation").replace(beta=2.0, p=3, q=5, K=None)
+        >>> gs.values["beta"], gs.values["p"], gs.values["K"], gs.reading
+        (2.0, 3.0, 1.0, 'printed; set beta, p, q')
+        """
+        values = {k: v for k, v in values.items() if v is not None}
+        needed = _LAWS[self.law][0]
+        bad = sorted(set(values) - set(needed))
+        if bad:
+            raise ValueError(
+                f"GainSet.replace: {self.label} has no column(s) {bad} that its law uses; "
+                f"its columns are {list(needed)}"
+            )
+        for name, value in values.items():
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise ValueError(f"GainSet.replace: {name} = {value!r} must be a number")
+        if not values:
+            return self
+        new = {**self.values, **{k: float(v) for k, v in values.items()}}
+        reading = f"{self.reading}; set {', '.join(k for k in needed if k in values)}"
+        return GainSet(self.table, self.law, self.setting, new, self.source, reading)
 
     def hurwitz_reading(self):
         """This row as printed if its law is Hurwitz, else the first reversal that is.

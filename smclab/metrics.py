@@ -32,6 +32,9 @@ __all__ = [
     "tracking_metrics",
     "piecewise_metrics",
     "dominant_frequency",
+    "chattering_spectrum",
+    "law_operations",
+    "canonical_operations",
 ]
 
 
@@ -418,3 +421,181 @@ def dominant_frequency(t, u, window=None, nperseg=1024):
         raise ValueError(f"dominant_frequency: nperseg = {nperseg!r} must be an integer >= 16")
     f, p = welch(us, fs=1.0 / dt[0], nperseg=min(int(nperseg), ts.size), detrend="linear", axis=-1)
     return f[1:][np.argmax(p[..., 1:], axis=-1)][()]
+
+
+def chattering_spectrum(t, u, window=None, nperseg=1024, min_frequency=0.0, bins=2):
+    """Frequency and amplitude of the largest peak of the input's spectrum (Welch's method).
+
+    The chattering of a sliding-mode input as one number in the input's unit: the
+    amplitude of the sinusoid at its dominant frequency. The spectrum is
+    :func:`dominant_frequency`'s (segments of `nperseg` samples, linearly detrended,
+    Hann window, averaged), as a power spectral density; the power within `bins` bins
+    either side of the peak (the Hann window's main lobe), times the bin width, is the
+    tone's power ``P``, and its amplitude ``sqrt(2 P)``. A tone between bins loses
+    nothing (the lobe is summed); a square wave of amplitude ``a`` gives its
+    fundamental, ``4 a / pi``. At the Nyquist frequency a sampled input that switches
+    by ``+-a`` at every sample, ``a (-1)^k``, has all its power ``a^2`` there (not the
+    ``a^2 / 2`` of a sinusoid), so for a peak within `bins` bins of the Nyquist
+    frequency the band runs from `bins` bins below the peak up to it and the amplitude
+    is ``sqrt(P)``: an input that switches at nearly every sample gives the amplitude
+    of its switching, not ``sqrt(2)`` times it (a sinusoid that close to the Nyquist
+    frequency reads ``sqrt(2)`` too low).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, evenly spaced.
+    u : array_like
+        The signal, time on its last axis (one run or a batch).
+    window : float, optional
+        Analyse the last `window` seconds; default the whole signal.
+    nperseg : int, default 1024
+        Segment length (see :func:`dominant_frequency`).
+    min_frequency : float, default 0.0
+        Look for the peak at or above this frequency (Hz) only, e.g. above the loop's
+        bandwidth and the disturbance's frequency, where what is left is chattering.
+        The zero-frequency bin is always skipped.
+    bins : int, default 2
+        Bins either side of the peak summed into its power.
+
+    Returns
+    -------
+    frequency : float or ndarray
+        Hz.
+    amplitude : float or ndarray
+        In the signal's unit.
+
+    Raises
+    ------
+    ValueError
+        As :func:`dominant_frequency`; for a `min_frequency` at or above the Nyquist
+        frequency.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(5001) * 1e-3
+    >>> f, a = chattering_spectrum(t, 2.0 + 3.0 * np.sin(2 * np.pi * 83.3 * t))
+    >>> round(float(f)), round(float(a), 2)
+    (83, 3.0)
+    >>> f, a = chattering_spectrum(t, 112.0 * (-1.0) ** np.arange(t.size))
+    >>> float(f), round(float(a), 6)
+    (500.0, 112.0)
+    """
+    from scipy.signal import welch
+
+    t, u = _prepare(t, u)
+    sel = _window(t, window)
+    ts, us = t[sel], u[..., sel]
+    if ts.size < 16:
+        raise ValueError(
+            f"chattering_spectrum: window = {window!r} s leaves {ts.size} samples; "
+            "needs at least 16"
+        )
+    dt = np.diff(ts)
+    if not np.allclose(dt, dt[0], rtol=1e-6, atol=0.0):
+        raise ValueError("chattering_spectrum: t must be evenly spaced (a fixed-step run)")
+    if isinstance(nperseg, bool) or int(nperseg) != nperseg or nperseg < 16:
+        raise ValueError(f"chattering_spectrum: nperseg = {nperseg!r} must be an integer >= 16")
+    f, p = welch(us, fs=1.0 / dt[0], nperseg=min(int(nperseg), ts.size), detrend="linear", axis=-1)
+    usable = np.flatnonzero((f >= min_frequency) & (f > 0))
+    if usable.size == 0:
+        raise ValueError(
+            f"chattering_spectrum: min_frequency = {min_frequency!r} Hz leaves no frequency "
+            f"below the Nyquist frequency {f[-1]:g} Hz"
+        )
+    p = np.atleast_2d(p)
+    peak = usable[np.argmax(p[:, usable], axis=-1)]
+    df = f[1] - f[0]
+    nyquist = (abs(2 * f[-1] * dt[0] - 1) < 1e-9) & (peak >= f.size - 1 - bins)
+    ends = np.where(nyquist, f.size, peak + bins + 1)
+    power = np.array([row[max(1, j - bins) : e].sum() * df for row, j, e in zip(p, peak, ends)])
+    amplitude = np.sqrt(np.where(nyquist, 1.0, 2.0) * power)
+    shape = np.shape(us)[:-1]
+    return f[peak].reshape(shape)[()], amplitude.reshape(shape)[()]
+
+
+class _Counted:
+    """A number that counts every arithmetic operation or ufunc call made with it."""
+
+    __array_priority__ = 1000
+
+    def __init__(self, tally):
+        self.tally = tally
+
+    def _op(self, *_):
+        self.tally[0] += 1
+        return _Counted(self.tally)
+
+    __add__ = __radd__ = __sub__ = __rsub__ = __mul__ = __rmul__ = _op
+    __truediv__ = __rtruediv__ = __pow__ = __rpow__ = __neg__ = __abs__ = _op
+
+    def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
+        self.tally[0] += 1
+        return _Counted(self.tally)
+
+
+def law_operations(law, n):
+    """Floating-point operations a law computes per sample, counted by running its kernel.
+
+    The law's kernel (:meth:`smclab.laws.base.Law.kernel`, the arithmetic both
+    simulator backends run) is called once with numbers that count what is done with
+    them: each ``+ - * /``, power and function (``sign``, ``|.|``, ``sqrt``,
+    ``maximum``) on the errors, the canonical form's ``phi`` and ``gamma`` or the
+    law's own states is one operation; products of gains alone, computed once, are
+    not. Each internal state adds two for its forward-Euler update. The canonical form
+    itself, which every law needs first, is :func:`canonical_operations`.
+
+    Parameters
+    ----------
+    law : Law
+        A law with a kernel (FOSMC, STA, ISMC, FTSMC, PolePlacement, ...).
+    n : int
+        The relative degree (the number of tracking errors), 4 for the ball and beam.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ValueError
+        For a law without a kernel.
+
+    Examples
+    --------
+    >>> from smclab.laws import FOSMC
+    >>> law_operations(FOSMC(c=(80.0, 48.0, 24.0), K=50.0), 4)
+    18
+    """
+    kernel = law.kernel()
+    if kernel is None:
+        raise ValueError(f"law_operations: {type(law).__name__} has no kernel to count")
+    tally = [0]
+    states = [_Counted(tally) for _ in law.state_names]
+    e = np.array([_Counted(tally) for _ in range(int(n))], dtype=object)
+    kernel.control(*kernel.gains, *states, e, *(_Counted(tally) for _ in range(3)))
+    return tally[0] + 2 * len(states)
+
+
+def canonical_operations(model):
+    """Floating-point operations of a model's canonical form per sample: ``xi``, ``phi``, ``gamma``.
+
+    Counted by :func:`sympy.count_ops` on the form's expressions after common
+    subexpressions are taken out (:func:`sympy.cse`), as a compiled evaluation
+    computes them once.
+
+    Parameters
+    ----------
+    model : Model
+        A plant model with a canonical form (``model.normal_form``).
+
+    Returns
+    -------
+    int
+    """
+    import sympy as sp
+
+    nf = model.normal_form
+    replacements, reduced = sp.cse([*nf.xi_expr, nf.phi_expr, nf.gamma_expr])
+    return int(sum(sp.count_ops(rhs) for _, rhs in replacements) + sum(map(sp.count_ops, reduced)))

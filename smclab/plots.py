@@ -10,7 +10,17 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["LAW_COLORS", "law_color", "plot_response", "plot_comparison", "plot_poles"]
+__all__ = [
+    "LAW_COLORS",
+    "law_color",
+    "label_color",
+    "VARIANT_COLORS",
+    "envelope",
+    "plot_envelope",
+    "plot_response",
+    "plot_comparison",
+    "plot_poles",
+]
 
 #: One colour per law, kept across every chapter's figures (Chapters 4-6).
 LAW_COLORS = {
@@ -22,6 +32,15 @@ LAW_COLORS = {
     "PolePlacement": "tab:brown",
     "LQR": "tab:pink",
     "PFL": "tab:olive",
+}
+
+#: Colours of their own for labels that name a variant of a law, so that it can be told
+#: apart from the law where both are overlaid (Chapter 5's pole-placed ISMC beside the
+#: thesis' ISMC; an FTSMC whose terminal term matters beside one that is nearly linear).
+#: :func:`label_color` looks here first; :func:`law_color` gives the law's own colour.
+VARIANT_COLORS = {
+    "ISMC (ours)": "tab:cyan",
+    "FTSMC (terminal)": "magenta",
 }
 
 _SIGNALS = {
@@ -105,6 +124,92 @@ def law_color(label):
     return LAW_COLORS[max(keys, key=len)] if keys else None
 
 
+def envelope(t, u, width):
+    """The running range of a signal over windows of `width` seconds: what stays readable
+    of an input that switches at every sample.
+
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Sample times, evenly spaced.
+    u : array_like, shape (n_t,)
+        One run's signal.
+    width : float
+        Window length (s); at least one sample.
+
+    Returns
+    -------
+    centre, low, high, mean : ndarray
+        Per window: its middle time, the signal's minimum, maximum and mean.
+
+    Examples
+    --------
+    >>> t = np.arange(8) * 0.5
+    >>> c, lo, hi, m = envelope(t, [1, -1, 1, -1, 2, -2, 2, -2], 1.0)
+    >>> c.tolist(), lo.tolist(), hi.tolist(), m.tolist()
+    ([0.25, 1.25, 2.25, 3.25], [-1.0, -1.0, -2.0, -2.0], [1.0, 1.0, 2.0, 2.0], [0.0, 0.0, 0.0, 0.0])
+    """
+    t, u = np.asarray(t, dtype=float), np.asarray(u, dtype=float)
+    if t.ndim != 1 or u.shape != t.shape or t.size < 2:
+        raise ValueError(
+            f"envelope: t and u must be 1-D of one length (one run), got {t.shape}, {u.shape}"
+        )
+    k = max(1, int(round(width / (t[1] - t[0]))))
+    m = t.size // k
+    blocks = u[: m * k].reshape(m, k)
+    centre = t[: m * k].reshape(m, k).mean(axis=1)
+    return centre, blocks.min(axis=1), blocks.max(axis=1), blocks.mean(axis=1)
+
+
+def plot_envelope(ax, t, u, width, *, color=None, label=None, alpha=0.25, **line):
+    """Draw a signal's :func:`envelope` on `ax`: the range shaded, the mean as a line.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    t, u, width
+        As :func:`envelope`.
+    color : color, optional
+        Of both; default the axes' next colour.
+    label : str, optional
+        The mean line's label.
+    alpha : float, default 0.25
+        Opacity of the shaded range.
+    **line
+        Further properties of the mean line (``ls``, ``lw``).
+
+    Returns
+    -------
+    matplotlib.lines.Line2D
+        The mean line.
+    """
+    centre, low, high, mean = envelope(t, u, width)
+    (mean_line,) = ax.plot(centre, mean, color=color, label=label, **{"lw": 1.0, **line})
+    ax.fill_between(centre, low, high, color=mean_line.get_color(), alpha=alpha, lw=0)
+    return mean_line
+
+
+def label_color(label):
+    """The colour of a label: its own in :data:`VARIANT_COLORS`, else its law's.
+
+    Parameters
+    ----------
+    label : str
+        A law's name or a label such as ``"ISMC (ours)"``.
+
+    Returns
+    -------
+    str or None
+        None for a label of no known law.
+
+    Examples
+    --------
+    >>> label_color("ISMC (ours)"), label_color("ISMC (Table 5.1)")
+    ('tab:cyan', 'tab:green')
+    """
+    return VARIANT_COLORS.get(str(label), law_color(label))
+
+
 def plot_comparison(
     results,
     signal="y",
@@ -116,6 +221,7 @@ def plot_comparison(
     styles=None,
     figsize=None,
     title=None,
+    envelope=None,
 ):
     """One signal of several laws: all overlaid on top, then one panel per law.
 
@@ -126,7 +232,7 @@ def plot_comparison(
     Parameters
     ----------
     results : dict of label -> SimulationResult
-        Single runs; the label picks the colour (:func:`law_color`).
+        Single runs; the label picks the colour (:func:`label_color`).
     signal : {"y", "sigma", "u"} or a state name
     reference : bool, default True
         Draw ``r_d(t)`` on output panels.
@@ -142,6 +248,12 @@ def plot_comparison(
     figsize : (float, float), optional
         Default: 9 wide, 2.6 per row.
     title : str, optional
+    envelope : float, optional
+        Draw the signal's running range over windows of this many seconds
+        (:func:`plot_envelope`) instead of every sample, in the overlay and the
+        per-law panels (the zoom keeps every sample; the overlay's ranges are
+        fainter): an input that switches at every sample is otherwise a solid
+        block of colour.
 
     Returns
     -------
@@ -179,11 +291,16 @@ def plot_comparison(
     first = results[labels[0]]
     styles = styles or {}
 
-    def draw(axis, label, res, window):
-        style = {"lw": 1.0, "color": law_color(label), **styles.get(label, {})}
+    def draw(axis, label, res, window, ranged=False):
+        style = {"lw": 1.0, "color": label_color(label), **styles.get(label, {})}
         if style["color"] is None:
             del style["color"]
         sel = slice(None) if window is None else (res.t >= window[0]) & (res.t <= window[1])
+        if ranged:  # overlaid ranges stay readable only faint
+            alpha = 0.12 if axis is ax["overlay"] else 0.3
+            values = _signal(res, signal)[sel]
+            plot_envelope(axis, res.t[sel], values, envelope, label=label, alpha=alpha, **style)
+            return
         axis.plot(
             res.t[sel],
             _signal(res, signal)[sel],
@@ -202,11 +319,12 @@ def plot_comparison(
         if legend:
             axis.legend(fontsize="small", loc="best")
 
+    ranged = envelope is not None
     for label, res in results.items():
-        draw(ax["overlay"], label, res, tlim)
+        draw(ax["overlay"], label, res, tlim, ranged)
         if zoom is not None:
             draw(ax["zoom"], label, res, zoom)
-        draw(ax[label], label, res, tlim)
+        draw(ax[label], label, res, tlim, ranged)
     finish(ax["overlay"], tlim, legend=True)
     ax["overlay"].set_title("all laws")
     if zoom is not None:
