@@ -14,6 +14,8 @@ from smclab import report as rp
 from smclab.data import errata
 from smclab.gains import table_5_1
 from smclab.data import scenario
+from smclab import plots
+from smclab.gains import gain_set
 from smclab.sensors import GaussianNoise, rig_sensor
 from smclab.stable import ulp_ensemble
 from helpers import euler_lagrange
@@ -168,17 +170,103 @@ def test_the_unmatched_force_leaves_the_offset_the_surface_predicts(law_name):
     assert abs(predicted) > 5e-3          # large enough to be seen against the sliding band
 
 
+# -- the measures notebook 05 added: chattering amplitude, operations, colours, envelopes ----
+def test_chattering_spectrum_gives_the_amplitude_of_tones_squares_and_switching():
+    """A tone between bins keeps its amplitude (the Hann lobe is summed), a square wave gives its
+    fundamental 4a/pi, switching at every sample its amplitude a at the Nyquist frequency (also
+    when it skips a beat now and then, whose power stays there), on a slow equivalent control."""
+    Ts = 1e-3
+    t = np.arange(8001) * Ts
+    slow = 2.0 + 0.5 * t + 3.0 * np.sin(0.7 * t)
+    f, a = metrics.chattering_spectrum(t, slow + 0.8 * np.sin(2 * np.pi * 83.3 * t), window=6.0, min_frequency=5.0)
+    assert abs(f - 83.3) < 1.0 and a == pytest.approx(0.8, rel=0.01)
+    f, a = metrics.chattering_spectrum(t, slow + np.sign(np.sin(2 * np.pi * 50.0 * t + 0.1)), min_frequency=5.0)
+    assert abs(f - 50.0) < 1.0 and a == pytest.approx(4 / np.pi, rel=0.02)
+    switching = 112.0 * (-1.0) ** np.arange(t.size)
+    f, a = metrics.chattering_spectrum(t, slow + switching, min_frequency=5.0)
+    assert f == pytest.approx(1 / (2 * Ts)) and a == pytest.approx(112.0, rel=1e-3)
+    skipped = switching.copy()
+    skipped[::97] *= -1                                           # one sample in 97 of the wrong sign
+    f, a = metrics.chattering_spectrum(t, slow + skipped, min_frequency=5.0)
+    assert f > 490 and a == pytest.approx(112.0, rel=0.1)
+    batch = metrics.chattering_spectrum(t, np.vstack([slow + switching, slow + 0.5 * switching]))
+    np.testing.assert_allclose(batch[1], [112.0, 56.0], rtol=1e-3)
+    with pytest.raises(ValueError, match="no frequency"):
+        metrics.chattering_spectrum(t, slow, min_frequency=600.0)
+
+
+def test_the_switching_of_fosmc_in_simulation_has_the_amplitude_K_over_gamma():
+    """Table 5.1's FOSMC switches its input by +-K/|gamma(r_d)| at nearly every sample."""
+    plant = smclab.BallBeam()
+    law = table_5_1("simulation")["FOSMC"].make_law(reference=0.22)
+    res = smclab.simulate(plant, law, [0.399, 0, 0, 0], 8.0, disturbance=smclab.Sinusoid(0.2, 2.0, offset=0.1),
+                          backend="numba")
+    gamma = abs(float(plant.normal_form.gamma(np.array([0.22, 0.0, 0.0, 0.0]))))
+    f, a = metrics.chattering_spectrum(res.t, res.u, window=3.0, min_frequency=5.0)
+    assert f > 490 and a == pytest.approx(law.K / gamma, rel=0.1)
+
+
+def test_operations_are_counted_from_the_kernel():
+    """FOSMC's kernel, written out: sigma = c.e[:3] + e4 (3 products, 2 sums, 1 sum), the known
+    part c.e[1:] (5), u = (-known - phi + r_n - K sign(sigma)) / gamma (7): 18 operations; each
+    internal state adds its Euler update (2); the ball and beam's canonical form is counted by sympy."""
+    rows = table_5_1("simulation")
+    assert metrics.law_operations(rows["FOSMC"].make_law(), 4) == 18
+    counts = {n: metrics.law_operations(g.make_law(), 4) for n, g in rows.items()}
+    assert counts["FOSMC"] < counts["STA"] < counts["ISMC"] < counts["FTSMC"]
+    assert metrics.law_operations(rows["FOSMC"].make_law(), 4) + 2 <= counts["ISMC"]
+    assert 20 < metrics.canonical_operations(smclab.BallBeam()) < 60
+    with pytest.raises(ValueError, match="no kernel"):
+        from smclab.laws.printed import PrintedFOSMC
+        metrics.law_operations(PrintedFOSMC(c=(1.0, 2.0, 3.0), K=1.0), 4)
+
+
+def test_a_variant_of_a_law_has_a_colour_of_its_own():
+    assert plots.label_color("ISMC (ours)") not in (plots.law_color("ISMC"), None)
+    assert plots.label_color("FTSMC (terminal)") not in (plots.law_color("FTSMC"), None)
+    colours = [plots.label_color(n) for n in ("FOSMC", "STA", "ISMC", "FTSMC", "ISMC (ours)", "FTSMC (terminal)")]
+    assert len(set(colours)) == len(colours)
+    assert plots.label_color("ISMC (Table 5.1)") == plots.law_color("ISMC")
+
+
+def test_the_envelope_keeps_a_switching_signal_readable():
+    t = np.arange(1000) * 1e-3
+    u = 3.0 + 2.0 * (-1.0) ** np.arange(t.size)
+    centre, low, high, mean = plots.envelope(t, u, 0.05)
+    assert centre.size == 20 and np.allclose(low, 1.0) and np.allclose(high, 5.0) and np.allclose(mean, 3.0)
+    with pytest.raises(ValueError, match="one run"):
+        plots.envelope(t, np.vstack([u, u]), 0.05)
+
+
+def test_a_gain_set_takes_new_columns_and_says_so():
+    gs = gain_set("5.1", "STA", "simulation").replace(c1=20.0, k3=4.0, k1=None)
+    assert gs.values["c1"] == 20.0 and gs.values["k3"] == 4.0 and gs.values["k1"] == 37.0
+    assert gs.reading == "printed; set c1, k3" and gs.make_law().k[2] == 4.0
+    rev = gain_set("5.1", "ISMC", "simulation").hurwitz_reading().replace(k1=24.0)
+    assert rev.reading == "k reversed; set k1" and rev.values["k4"] == 402.98
+    with pytest.raises(ValueError, match="no column"):
+        gain_set("5.1", "FOSMC", "simulation").replace(alpha=1.0)
+    with pytest.raises(ValueError, match="must be a number"):
+        gain_set("5.1", "FOSMC", "simulation").replace(K="5")
+
+
 # -- the notebook -------------------------------------------------------------------------
 QUICK = {"t_sim": 6.0, "window": 2.0, "t_twin": 6.0, "u_max": 20.0, "u_max_sweep": [20.0],
-         "mc_runs": 4, "K_fosmc_override": 10.0, "F_t0": 1.0}
+         "mc_runs": 4, "mc_block": 4, "margin_levels": 2, "pulse_levels": 2, "noise_levels": 2,
+         "sweep_points": 2, "K_fosmc_override": 10.0, "F_t0": 1.0}
+# the same with other gains: FOSMC's switching below the rule's 'severe', ISMC's nominal poles at -4 to -5.5
+CHANGED = {**QUICK, "K_fosmc_override": 2.0, "ismc_k0_override": [495.0, 422.75, 134.75, 19.0]}
 
 
 def test_parameters_cell_follows_the_pattern():
     assert rp.lint_parameters(NB) == []
     declared = rp.notebook_parameters(NB)
-    for name in ("Ts_sim", "t_sim", "d_offset", "K_fosmc_override", "sta_k1_override", "K_ismc_override",
-                 "ours_poles", "twin_Ts", "position_step", "u_max", "u_max_sweep", "mc_runs", "mc_seed",
-                 "mc_mass_pct", "mc_d_amplitude", "F_ball", "fair_poles", "results_path"):
+    for name in ("Ts_sim", "t_sim", "d_offset", "K_fosmc_override", "fosmc_c_override", "sta_k1_override",
+                 "sta_c_override", "K_ismc_override", "ismc_k0_override", "ismc_c_override", "ftsmc_c_override",
+                 "ftsmc_alpha_override", "ftsmc_beta_override", "ftsmc_pq_override", "ours_poles", "twin_Ts",
+                 "position_step", "u_max", "twin_velocity", "u_max_sweep", "mc_runs", "mc_seed", "margin_range",
+                 "mc_d_amplitude", "pulse_range", "noise_range", "F_ball", "fair_poles", "sweep_K_range",
+                 "results_path"):
         assert name in declared, name
 
 
@@ -187,40 +275,63 @@ def quick_results(quick_run):
     return quick_run(NB, QUICK)
 
 
-METRICS = {"settling_time", "overshoot_pct", "steady_state_error", "chattering_index", "chattering_amplitude",
-           "chattering_frequency", "sigma_max_steady", "u_max_abs", "u_rms", "J"}
+METRICS = {"settling_time", "overshoot_pct", "steady_state_error", "final_error", "chattering_amplitude",
+           "chattering_frequency", "chattering_index", "beta_chattering", "sigma_0", "sigma_norm", "u_max_abs",
+           "u_rms", "u_rms_steady", "J"}
 ATTRIBUTES = {"tracking", "settling time", "overshoot", "chattering", "sliding surface convergence",
               "control effort", "energy", "computational complexity"}
+VERDICTS = ("supported", "contradicted", "not measurable here", "depends on the setting")
 
 
-def test_results_hold_metrics_table_5_3_and_monte_carlo_per_law_and_setting(quick_results):
+def test_results_hold_metrics_table_5_3_and_both_velocity_estimates_per_law(quick_results):
     laws = quick_results["laws"]
     assert set(laws) == {*LAWS, "ISMC (ours)"}
     for name, entry in laws.items():
-        for setting in ("simulation", "twin"):
-            e = entry[setting]
+        for e in (entry["simulation"], entry["twin"], entry["twin"]["other_velocity_estimate"]):
             if e["status"] == "ok":
-                assert METRICS <= set(e), (name, setting)
+                assert METRICS <= set(e), name
             cells = e["table_5_3"]
-            assert set(cells) == ATTRIBUTES, (name, setting)
+            assert set(cells) == ATTRIBUTES, name
             for cell in cells.values():
-                assert {"thesis", "agrees"} <= set(cell) and isinstance(cell["agrees"], bool)
-            mc = e["monte_carlo"]
-            assert mc["runs"] == QUICK["mc_runs"] and 0 <= mc["settled"] <= mc["kept_on_beam"] <= mc["runs"]
+                assert {"thesis", "agrees", "certain"} <= set(cell) and isinstance(cell["agrees"], bool)
+        assert entry["twin"]["velocity_estimate"] in ("backward", "levant")
+        for mc in entry["twin"]["monte_carlo"].values():
+            assert mc["proportion"]["n"] == QUICK["mc_runs"] and 0 <= mc["proportion"]["k"] <= QUICK["mc_runs"]
     assert laws["FOSMC"]["simulation"]["table_5_3"]["computational complexity"]["thesis"] == "low"
+    twin = quick_results["twin_setting"]
+    assert {twin["used"], twin["other"]} == {"backward", "levant"} and twin["chosen_by"] == "rig description"
+    assert all(len(v) == 7 for v in twin["descriptions"].values())
+
+
+def test_results_hold_each_margin_with_its_interval_and_the_trade_off_points(quick_results):
+    r = quick_results["robustness"]
+    assert len(r["margins"]) == 9
+    for key, kinds in r["margins"].items():
+        for kind in ("parametric", "pulse", "noise"):
+            m = kinds[kind]
+            assert m["low"] <= m["level"] <= m["high"], (key, kind)
+            assert len(m["proportions"]) == (QUICK["margin_levels"] if kind == "parametric" else
+                                             QUICK[f"{kind}_levels"])
+        assert kinds["mass"]["n"] == QUICK["mc_runs"]
+    points = quick_results["tradeoff"]["points"]
+    assert set(points) == {"FOSMC", "STA", "ISMC", "FTSMC (terminal)"}
+    for pts in points.values():
+        assert [p["sweep"] for p in pts] == ["K"] * QUICK["sweep_points"] + ["Ts"] * 4
+    assert set(quick_results["which_law"]) == {"Table 5.1 gains", "shared poles"}
 
 
 def test_results_follow_the_parameters(quick_results):
     """u_max bounds the twin's input and J; K/|gamma| sets FOSMC's switching in simulation."""
     p = smclab.BallBeamParams.from_table()
     for name, entry in quick_results["laws"].items():
-        twin = entry["twin"]
-        if twin["status"] == "ok":
-            assert twin["u_max_abs"] <= QUICK["u_max"] + 1e-12
-            assert twin["J"] <= QUICK["u_max"]**2 * QUICK["t_twin"] + 1e-9
+        for twin in (entry["twin"], entry["twin"]["other_velocity_estimate"]):
+            if twin["status"] == "ok":
+                assert twin["u_max_abs"] <= QUICK["u_max"] + 1e-12
+                assert twin["J"] <= QUICK["u_max"]**2 * QUICK["t_twin"] + 1e-9
     fos = quick_results["laws"]["FOSMC"]["simulation"]
     gamma_at_rd = p.g / (p.T4 * (p.m * 0.22**2 + p.T1))
-    assert fos["chattering_amplitude"] == pytest.approx(QUICK["K_fosmc_override"] / gamma_at_rd, rel=0.15)
+    # at most the switching term, and most of it: the input switches at nearly every sample
+    assert 0.7 <= fos["chattering_amplitude"] / (QUICK["K_fosmc_override"] / gamma_at_rd) <= 1.05
     assert fos["chattering_frequency"] == pytest.approx(1 / (2 * quick_results["parameters"]["Ts_sim"]), rel=0.05)
 
 
@@ -229,11 +340,44 @@ def test_results_hold_the_printed_failures_the_comparisons_and_the_errata(quick_
     assert len(r["printed_runs"]) == 5 and not any(s == "ok" for s in r["printed_runs"].values())
     assert r["gains"]["simulation/ISMC"]["Hurwitz as printed"] is False
     assert r["gains"]["implementation/FOSMC"]["reading used"] == "c reversed"
-    assert set(r["timing_us"]["laws"]) == set(r["laws"]) and all(v > 0 for v in r["timing_us"]["laws"].values())
-    assert set(r["fair_comparison"]["ranking_survives"]) == {"settling", "overshoot", "chattering", "max|sigma|",
+    assert r["ismc_orderings"]["hurwitz"] == 10 and r["ismc_orderings"]["of"] == 24
+    assert r["ismc_orderings"]["best_slowest_pole"] == pytest.approx(-0.31, abs=0.01)
+    assert set(r["operations"]["laws"]) == set(r["laws"]) and all(v > 0 for v in r["operations"]["laws"].values())
+    assert set(r["fair_comparison"]["ranking_survives"]) == {"settling", "overshoot", "chattering", "sigma/c",
                                                               "rms u", "J"}
-    assert len(r["claims"]) >= 12 and {"claim", "where", "measured evidence", "verdict"} <= set(r["claims"][0])
+    assert len(r["claims"]) >= 20
+    for c in r["claims"]:
+        assert {"claim", "where", "rule", "evidence", "verdict", "verdicts"} <= set(c)
+        assert c["verdict"].startswith(VERDICTS), c
+        for v in c["verdicts"].values():
+            assert v.startswith(VERDICTS[:3]), c
+    rig = [c for c in r["claims"] if c["where"].startswith("5.5")]
+    assert rig and all(set(c["verdicts"]) == {"backward", "levant"} for c in rig)
     known = {e["id"]: e for e in errata()}
     ids = {e["id"] for e in r["errata_chapter5"]}
-    assert {f"E{i}" for i in range(38, 47)} <= ids <= set(known)
+    assert {f"E{i}" for i in (*range(38, 47), 59, 60)} <= ids <= set(known)
     assert r["energy"]["J"]["thesis"]["ISMC"] == pytest.approx(2.3461e4)
+    assert "_about" in r and r["_about"]["settling_time"]["unit"] == "s"
+
+
+def _verdict(results, claim, setting="Table 5.1 gains"):
+    row = next(c for c in results["claims"] if c["claim"].startswith(claim))
+    return row["verdicts"][setting]
+
+
+def test_other_gains_change_the_verdicts_they_should(quick_results, quick_run):
+    """The verdicts are computed: lowering FOSMC's K below the rule's 'severe' chattering makes
+    'FOSMC suffers from a substantial magnitude of chattering' contradicted, and nominal ISMC
+    gains with poles at -4 to -5.5 make 'ISMC's tracking is very fast' supported (short runs)."""
+    changed = quick_run(NB, CHANGED)
+    fos = (quick_results["laws"]["FOSMC"]["simulation"], changed["laws"]["FOSMC"]["simulation"])
+    severe = quick_results["rules"]["table_5_3"]["chatter_moderate"]
+    assert fos[0]["chattering_amplitude"] >= severe > fos[1]["chattering_amplitude"]
+    assert _verdict(quick_results, "FOSMC suffers") == "supported"
+    assert _verdict(changed, "FOSMC suffers") == "contradicted"
+    settle = {n: changed["laws"][n]["simulation"]["settling_time"] for n in ("ISMC", "FOSMC", "STA")}
+    settle = {n: np.inf if v is None else v for n, v in settle.items()}     # JSON writes "never" as null
+    assert settle["ISMC"] < min(settle["FOSMC"], settle["STA"])
+    assert _verdict(quick_results, "ISMC's tracking is very fast") == "contradicted"
+    assert _verdict(changed, "ISMC's tracking is very fast") == "supported"
+    assert changed["gains"]["simulation/ISMC"]["reading used"] == "k reversed; set k1, k2, k3, k4"
