@@ -2,7 +2,7 @@
 
 A gain map is a :func:`smclab.sweep` over two gains of one law; this module holds
 what turns its Dataset into the design answers of notebook 07: which points meet a
-stated :class:`Specification` (and which are too close to a threshold for the
+stated :class:`MapSpecification` (and which are too close to a threshold for the
 answer to be trusted to the last bit), where a gain takes its polynomial out of
 the Hurwitz region (:func:`hurwitz_boundary`, from the polynomial alone), the
 non-dominated points of two costs (:func:`pareto_front`), and the growth rate
@@ -20,7 +20,7 @@ from scipy.optimize import brentq
 from . import validation
 
 __all__ = [
-    "Specification",
+    "MapSpecification",
     "hurwitz_determinant",
     "hurwitz_boundary",
     "pareto_front",
@@ -29,8 +29,12 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class Specification:
-    """What a closed loop must achieve: settle, track and stay within the actuator's range.
+class MapSpecification:
+    """What a closed loop must achieve, judged on a sweep's metrics: settle, track, stay in range.
+
+    The thresholds apply to the metrics :func:`smclab.sweep` keeps for every run;
+    :class:`smclab.robustness.Specification` judges trajectories instead (a band
+    held from a deadline on), for Monte Carlo margins.
 
     Parameters
     ----------
@@ -59,10 +63,10 @@ class Specification:
 
     def __post_init__(self):
         for name in ("settling_time", "steady_state_error", "max_abs_u"):
-            validation.scalar("Specification", name, getattr(self, name))
-        m = validation.scalar("Specification", "margin", self.margin, rule="nonnegative")
+            validation.scalar("MapSpecification", name, getattr(self, name))
+        m = validation.scalar("MapSpecification", "margin", self.margin, rule="nonnegative")
         if m >= 1:
-            raise ValueError(f"Specification: margin = {m:g} must be below 1")
+            raise ValueError(f"MapSpecification: margin = {m:g} must be below 1")
 
     def _ratios(self, ds):
         """Each criterion's value over its threshold (NaN where the run did not finish)."""

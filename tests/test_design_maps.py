@@ -9,7 +9,7 @@ import xarray as xr
 import smclab
 from smclab import metrics
 from smclab.design_maps import (
-    Specification,
+    MapSpecification,
     envelope_rate,
     hurwitz_boundary,
     hurwitz_determinant,
@@ -83,7 +83,7 @@ def _dataset(settling, error, u, status):
 
 
 def test_a_specification_is_met_by_finished_runs_within_every_threshold():
-    spec = Specification(5.0, 1e-3, 50.0, margin=0.02)
+    spec = MapSpecification(5.0, 1e-3, 50.0, margin=0.02)
     ds = _dataset([4.0, 4.0, 6.0, 4.0, 4.95, 5.05, 4.0],
                   [5e-4, 5e-4, 5e-4, 2e-3, 5e-4, 5e-4, 5e-4],
                   [10.0, 60.0, 10.0, 10.0, 10.0, 10.0, 10.0],
@@ -92,9 +92,9 @@ def test_a_specification_is_met_by_finished_runs_within_every_threshold():
     # within 2 % of the settling threshold either way: marginal
     assert spec.marginal(ds).values.tolist() == [False, False, False, False, True, True, False]
     with pytest.raises(ValueError, match="margin = 1 must be below 1"):
-        Specification(5.0, 1e-3, 50.0, margin=1.0)
+        MapSpecification(5.0, 1e-3, 50.0, margin=1.0)
     with pytest.raises(ValueError, match="settling_time = 0.0 must be positive"):
-        Specification(0.0, 1e-3, 50.0)
+        MapSpecification(0.0, 1e-3, 50.0)
 
 
 @pytest.fixture(scope="module")
