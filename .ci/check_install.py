@@ -36,7 +36,8 @@ shipped = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
 assert shipped == expected, f"shipped {sorted(shipped)}, the checkout has {sorted(expected)}"
 
 plants = [smclab.BallBeam(), smclab.BallBeam(full=True), smclab.BallBeam(friction=True), smclab.Pendulum(),
-          smclab.InertiaWheelPendulum(), models.Tora(), smclab.Integrator(1), smclab.Integrator(3)]
+          smclab.InertiaWheelPendulum(), models.Tora(), smclab.CartPole(), smclab.Integrator(1),
+          smclab.Integrator(3)]
 classes = {getattr(models, n) for n in models.__all__}
 plant_classes = {c for c in classes if isinstance(c, type) and issubclass(c, models.Model) and c is not models.Model}
 assert {type(p) for p in plants} == plant_classes, f"a model is not built here: {plant_classes}"
@@ -52,7 +53,7 @@ for gs in sets:
     gs.make_law(strict=False)
 print(f"{len(sets)} gain sets from tables {', '.join(sorted(gains.TABLES))}")
 for cls in (smclab.BallBeamParams, smclab.PendulumParams, smclab.InertiaWheelParams, params.BallBeamFriction,
-            params.ToraParams):
+            params.ToraParams, smclab.CartPoleParams):
     cls.from_table()
 energy = data.read_table("table_5_2.csv", required=("law", "energy"), numeric=("energy",), optional=("unit", "source"))
 print(f"{len(data.read_scenarios())} scenarios, {len(data.errata())} errata, {len(energy)} rows of Table 5.2")

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The unit tests that execute no notebook, on Python 3.12 and 3.13 (pyenv's, on the CI
-# machine), less the compiled backend's and the sweep engine's own suites (see MODULES). The committed outputs are made, and nbval runs, on the README's Python (3.11):
+# The unit tests that execute no notebook, on Python 3.13 (pyenv's, on the CI machine: the
+# newest; 3.12, between it and the README's 3.11, is left out to keep CI within its 20 minutes), less the compiled backend's and the sweep engine's own suites (see MODULES). The committed outputs are made, and nbval runs, on the README's Python (3.11):
 # here nbval is off, and so is every test that starts a kernel (the report runner's tests,
 # the chapters' short report runs, the README's commands), since those check printed text
 # made on 3.11.
@@ -9,7 +9,7 @@
 #
 # For each version: a fresh venv, `pip install -r environment.txt` (a pin that does not
 # install on that version fails the run, and pip's message says which), then pytest over
-# tests/ and smclab/ (doctests included). Exit status: 0 if both pass, else 1.
+# tests/ and smclab/ (doctests included). Exit status: 0 if every version passes, else 1.
 set -uo pipefail
 
 work="${1:?usage: .ci/other_pythons.sh WORK_FOLDER}"
@@ -45,7 +45,7 @@ def pytest_collection_modifyitems(config, items):
 EOF
 
 status=0
-for version in 3.12 3.13; do
+for version in 3.13; do
     python=$(ls -d /root/.pyenv/versions/"$version".*/bin/python 2>/dev/null | sort -V | tail -n 1)
     if [[ -z "$python" ]]; then
         echo "::: python $version: not installed under /root/.pyenv/versions"; status=1; continue
