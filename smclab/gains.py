@@ -74,6 +74,9 @@ class GainSet:
         Column name -> value, for the non-empty cells.
     source : str
         File and row the values come from.
+    reading : str, default "printed"
+        How the row is read: ``"printed"``, or the groups :meth:`reversed`
+        reversed (``"k reversed"``, ...), as :meth:`hurwitz_reading` chooses.
     """
 
     table: str
@@ -222,6 +225,18 @@ class GainSet:
 def gain_sets(table=None, law=None, setting=None):
     """All gain sets, optionally filtered by table, law and setting.
 
+    Parameters
+    ----------
+    table : {"4.2", "4.3", "4.4", "5.1"}, optional
+        A thesis table (the keys of :data:`TABLES`).
+    law : {"FOSMC", "STA", "ISMC", "FTSMC"}, optional
+    setting : {"simulation", "implementation"}, optional
+
+    Returns
+    -------
+    list of GainSet
+        In the tables' order, rows in file order.
+
     Raises
     ------
     DataFileError
@@ -270,6 +285,17 @@ def table_5_1(setting, reading="hurwitz"):
 
 def gain_set(table, law=None, setting=None) -> GainSet:
     """The one gain set matching ``table``, ``law`` and ``setting``.
+
+    Parameters
+    ----------
+    table : str
+        A thesis table, e.g. ``"5.1"``.
+    law, setting : str, optional
+        As for :func:`gain_sets`; needed where the table has several rows.
+
+    Returns
+    -------
+    GainSet
 
     Raises
     ------

@@ -62,6 +62,12 @@ def settling_time(t, y, target, band=0.02, y0=None):
 
     Parameters
     ----------
+    t : array_like, shape (n_t,)
+        Sample times (s).
+    y : array_like, shape (n_t,) or (N, n_t)
+        The response, one row per run.
+    target : float or array_like
+        The set point (one per run if an array).
     band : float, default 0.02
         Fraction of the change ``|target - y0|`` (2 % criterion).
     y0 : float, optional
@@ -87,7 +93,23 @@ def settling_time(t, y, target, band=0.02, y0=None):
 def rise_time(t, y, target, low=0.1, high=0.9, y0=None):
     """Time to go from ``low`` to ``high`` of the change ``target - y0``.
 
-    Returns ``inf`` where the response never reaches ``high``.
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Sample times (s).
+    y : array_like, shape (n_t,) or (N, n_t)
+        The response, one row per run.
+    target : float or array_like
+        The set point.
+    low, high : float, default 0.1 and 0.9
+        Fractions of the change that start and end the rise.
+    y0 : float, optional
+        Starting value; default ``y[..., 0]``.
+
+    Returns
+    -------
+    float or ndarray
+        Seconds; ``inf`` where the response never reaches ``high``.
     """
     t, y = _prepare(t, y)
     y0 = y[..., 0] if y0 is None else np.asarray(y0, dtype=float)
@@ -104,6 +126,22 @@ def overshoot(t, y, target, y0=None):
 
     For a decreasing step (the ball going from 0.4 m to 0.22 m) the
     excursion below the target counts.
+
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Sample times (s).
+    y : array_like, shape (n_t,) or (N, n_t)
+        The response, one row per run.
+    target : float or array_like
+        The set point.
+    y0 : float, optional
+        Starting value; default ``y[..., 0]``.
+
+    Returns
+    -------
+    float or ndarray
+        Percent, 0 for a response that never passes the target.
     """
     t, y = _prepare(t, y)
     y0 = y[..., 0] if y0 is None else np.asarray(y0, dtype=float)
@@ -113,7 +151,24 @@ def overshoot(t, y, target, y0=None):
 
 
 def steady_state_error(t, y, target, window=None):
-    """Mean ``|y - target|`` over the last ``window`` seconds (default: last 10 %)."""
+    """Mean ``|y - target|`` over the last ``window`` seconds (default: last 10 %).
+
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Sample times (s).
+    y : array_like, shape (n_t,) or (N, n_t)
+        The response, one row per run.
+    target : float or array_like
+        The set point.
+    window : float, optional
+        Length of the steady-state window (s).
+
+    Returns
+    -------
+    float or ndarray
+        In the output's unit.
+    """
     t, y = _prepare(t, y)
     window = 0.1 * (t[-1] - t[0]) if window is None else window
     sel = _window(t, window)
@@ -122,13 +177,39 @@ def steady_state_error(t, y, target, window=None):
 
 
 def iae(t, e):
-    """Integral of the absolute error ``int |e| dt``."""
+    """Integral of the absolute error ``int |e| dt`` (trapezoidal rule).
+
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Sample times (s).
+    e : array_like, shape (n_t,) or (N, n_t)
+        The error, one row per run.
+
+    Returns
+    -------
+    float or ndarray
+        The error's unit times seconds.
+    """
     t, e = _prepare(t, e)
     return np.trapezoid(np.abs(e), t, axis=-1)[()]
 
 
 def ise(t, e):
-    """Integral of the squared error ``int e^2 dt``."""
+    """Integral of the squared error ``int e^2 dt`` (trapezoidal rule).
+
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Sample times (s).
+    e : array_like, shape (n_t,) or (N, n_t)
+        The error, one row per run.
+
+    Returns
+    -------
+    float or ndarray
+        The error's unit squared times seconds.
+    """
     t, e = _prepare(t, e)
     return np.trapezoid(e * e, t, axis=-1)[()]
 
@@ -168,6 +249,11 @@ def energy(t, u=None, t_end=None):
     t_end : float, optional
         Integrate up to the last sample at or before ``t_end``.
 
+    Returns
+    -------
+    float or ndarray
+        One per run, the input's unit squared times seconds.
+
     Raises
     ------
     ValueError
@@ -196,7 +282,14 @@ def chattering_index(t, u=None, window=None):
     t : array_like or SimulationResult
         Sample times; or a result (then leave `u` out), see :func:`energy`.
     u : array_like, optional
+        The held input.
     window : float, optional
+        Length (s) of the window at the end of the run; default the whole run.
+
+    Returns
+    -------
+    float or ndarray
+        One per run, the input's unit per second.
 
     Raises
     ------
@@ -248,10 +341,19 @@ def chattering_amplitude(t, u, window=None, smooth=0.1):
 
     Parameters
     ----------
+    t : array_like, shape (n_t,)
+        Sample times (s).
+    u : array_like, shape (n_t,) or (N, n_t)
+        The input, one row per run.
     window : float, optional
         Measure over the last ``window`` seconds (default: whole response).
     smooth : float, default 0.1
         Length (s) of the moving average.
+
+    Returns
+    -------
+    float or ndarray
+        In the input's unit.
     """
     t, u = _prepare(t, u)
     dt = float(np.median(np.diff(t)))
@@ -266,6 +368,15 @@ def chattering_amplitude(t, u, window=None, smooth=0.1):
 
 def harmonic_fit(t, y, omega):
     """Least-squares ``y ~ offset + amplitude sin(omega t + phase)``.
+
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Sample times (s).
+    y : array_like, shape (n_t,)
+        One run's signal.
+    omega : float
+        The frequency fitted (rad/s).
 
     Returns
     -------
@@ -283,7 +394,22 @@ def harmonic_fit(t, y, omega):
 
 def sigma_accuracy(t, sigma, window=None):
     """Steady-state sliding accuracy ``max |sigma|`` over the last ``window`` s
-    (default: last 10 % of the response)."""
+    (default: last 10 % of the response).
+
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Sample times (s).
+    sigma : array_like, shape (n_t,) or (N, n_t)
+        The sliding variable, one row per run.
+    window : float, optional
+        Length of the window (s).
+
+    Returns
+    -------
+    float or ndarray
+        In the sliding variable's unit.
+    """
     t, sigma = _prepare(t, sigma)
     window = 0.1 * (t[-1] - t[0]) if window is None else window
     return np.max(np.abs(sigma[..., _window(t, window)]), -1)[()]

@@ -119,6 +119,16 @@ def law_color(label):
     The longest key of :data:`LAW_COLORS` that starts the label wins (so
     ``"SSTA mu=3"`` is SSTA's, not STA's); None for a label of no known law
     (matplotlib's colour cycle then decides).
+
+    Parameters
+    ----------
+    label : str
+        A law's name, or a label that starts with one.
+
+    Returns
+    -------
+    str or None
+        A matplotlib colour.
     """
     keys = [k for k in LAW_COLORS if str(label).startswith(k)]
     return LAW_COLORS[max(keys, key=len)] if keys else None
@@ -379,6 +389,10 @@ def plot_poles(laws, *, figsize=(6.0, 4.5), title="nominal closed-loop poles"):
     ----------
     laws : dict of label -> Law
         Each law's :meth:`~smclab.laws.base.Law.poles`.
+    figsize : (float, float), default (6.0, 4.5)
+        Figure size (inches).
+    title : str
+        The axes' title.
 
     Returns
     -------

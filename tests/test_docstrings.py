@@ -3,9 +3,8 @@ docstring test checks its own): a callable that takes arguments has a Parameters
 naming each of them (a class may name its fields under Attributes, as a dataclass does),
 and a function that returns something has a Returns (or Yields) section.
 
-smclab/report/ and smclab/cli.py follow with their own issues. PENDING lists the modules
-still to be brought to this rule; the list may only shrink: a module that passes must
-leave it (the second test fails otherwise).
+smclab/report/ and smclab/cli.py follow with their own issues. Every other module keeps
+the rule, a new one included.
 """
 
 from __future__ import annotations
@@ -23,8 +22,6 @@ import smclab
 
 EXCLUDED = ("smclab.report", "smclab.cli", "smclab.__main__", "smclab._nbval_setup")
 
-#: Modules whose public callables do not all follow the rule yet.
-PENDING = {"smclab.gains", "smclab.metrics", "smclab.plots"}
 
 
 def _modules():
@@ -98,15 +95,9 @@ def problems(module_name):
     return out
 
 
-@pytest.mark.parametrize("module_name", sorted(set(_modules()) - PENDING))
+@pytest.mark.parametrize("module_name", sorted(_modules()))
 def test_public_callables_have_numpydoc_parameters_and_returns(module_name):
     assert problems(module_name) == []
-
-
-def test_pending_modules_still_need_work():
-    """A module brought to the rule leaves PENDING, so that the rule then holds it."""
-    done = sorted(m for m in PENDING if not problems(m))
-    assert done == [], f"remove from PENDING: {done}"
 
 
 def test_the_check_finds_what_is_missing(tmp_path, monkeypatch):
