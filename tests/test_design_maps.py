@@ -18,14 +18,19 @@ from smclab.design_maps import (
 from smclab.disturbances import Sinusoid
 from smclab.gains import table_5_1
 
+# Table 5.1's simulation rows (data/table_5_1.csv): the FOSMC surface's c2, c3 and the ISMC
+# nominal loop's k2, k3, k4 (its Hurwitz reading), which the boundaries below are about
+_, C2, C3 = table_5_1("simulation")["FOSMC"].law_arguments()["c"]
+_, K2, K3, K4 = table_5_1("simulation")["ISMC"].law_arguments()["k0"]
+
 
 def test_the_hurwitz_boundary_is_the_routh_condition_of_the_cubic_and_the_quartic():
     # s^3 + a2 s^2 + a1 s + a0: Routh's first column a2, (a2 a1 - a0)/a2, a0, so a0* = a2 a1
-    a2, a1 = 24.0, 48.0
+    a2, a1 = C3, C2
     assert hurwitz_boundary([1, a2, a1, 80.0], 3, (1.0, 1e4)) == pytest.approx(a2 * a1, rel=1e-12)
     # s^4 + a3 s^3 + a2 s^2 + a1 s + a0: the third row of Routh's array is
     # (b1 a1 - a3 a0)/b1 with b1 = (a3 a2 - a1)/a3, so a0* = (a3 a2 a1 - a1^2)/a3^2
-    a3, a2, a1 = 402.98, 250.18, 60.0
+    a3, a2, a1 = K4, K3, K2
     expected = (a3 * a2 * a1 - a1**2) / a3**2
     assert hurwitz_boundary([1, a3, a2, a1, 4.1], 4, (1e-3, 1e3)) == pytest.approx(expected, rel=1e-10)
 
@@ -45,7 +50,7 @@ def test_the_determinant_changes_sign_where_a_root_crosses_the_imaginary_axis(de
 
 def test_hurwitz_boundary_refuses_a_bracket_without_a_sign_change():
     with pytest.raises(ValueError, match="bracket = .* must hold a sign change"):
-        hurwitz_boundary([1, 24, 48, 80], 3, (1.0, 100.0))
+        hurwitz_boundary([1, C3, C2, 80], 3, (1.0, 100.0))
 
 
 def test_pareto_front_is_the_set_no_point_dominates():
@@ -111,7 +116,7 @@ def test_a_map_point_is_the_single_simulation_at_those_gains(loop):
     grid = {"c1": [60.0, 300.0], "K": [20.0, 80.0]}
     ds = smclab.sweep(plant, law, grid=grid, scheduler="synchronous", progress=False, **kw)
     for c1, K in itertools.product(*grid.values()):
-        one = table_5_1("simulation")["FOSMC"].make_law(reference=0.22, c=(c1, 48.0, 24.0), K=K)
+        one = table_5_1("simulation")["FOSMC"].make_law(reference=0.22, c=(c1, C2, C3), K=K)
         res = smclab.simulate(plant, one, kw["x0"], kw["t_final"], Ts=kw["Ts"],
                               disturbance=kw["disturbance"], backend="numba")
         point = ds.sel(c1=c1, K=K).isel(draw=0)
@@ -124,11 +129,13 @@ def test_a_map_point_is_the_single_simulation_at_those_gains(loop):
 
 
 def test_simulated_error_grows_exactly_where_routh_hurwitz_says_the_surface_is_unstable(loop):
-    """FOSMC's surface s^3 + 24 s^2 + 48 s + c1 is Hurwitz for c1 < 24 * 48 = 1152 (Routh)."""
+    """FOSMC's surface s^3 + c3 s^2 + c2 s + c1 is Hurwitz for c1 < c2 c3 (Routh), with
+    Table 5.1's c2, c3; the runs below straddle that value."""
+    assert 1080.0 < C2 * C3 < 1230.0
     plant, kw = loop
     t_final = 15.0
     for c1, grows in ((900.0, False), (1080.0, False), (1230.0, True), (1400.0, True)):
-        law = table_5_1("simulation")["FOSMC"].make_law(reference=0.22, c=(c1, 48.0, 24.0),
+        law = table_5_1("simulation")["FOSMC"].make_law(reference=0.22, c=(c1, C2, C3),
                                                        strict=False)
         res = smclab.simulate(plant, law, kw["x0"], t_final, Ts=kw["Ts"],
                               disturbance=kw["disturbance"], backend="numba")
@@ -136,4 +143,4 @@ def test_simulated_error_grows_exactly_where_routh_hurwitz_says_the_surface_is_u
         rate = envelope_rate(res.t, res.y - 0.22, split=t_final - 5.0)
         assert (rate > 0) == grows, (c1, rate)
         # and the rate is the slowest root's real part (numpy's roots, not the Routh test)
-        assert rate == pytest.approx(np.roots([1, 24.0, 48.0, c1]).real.max(), abs=0.02)
+        assert rate == pytest.approx(np.roots([1, C3, C2, c1]).real.max(), abs=0.02)

@@ -62,6 +62,10 @@ class LawKernel(NamedTuple):
         ``control(*gains, *states, e, r_n, phi, gamma)`` returning
         ``(u, sigma, *rates)`` (``(u,)`` and no rates if ``sigma`` is False),
         the states and their rates in the order of :attr:`Law.state_names`.
+        ``e`` holds the tracking errors ``(e_1, ..., e_n)``, shape ``(n,)`` for
+        one run or ``(n, N)`` for N runs; ``r_n`` is the reference's n-th
+        derivative; ``phi`` and ``gamma`` are the canonical form's
+        ``xi_n' = phi + gamma * rho`` at this state.
     gains : tuple
         The gains, numbers or 1-D float arrays, in the order ``control`` takes them.
     initial : callable or None

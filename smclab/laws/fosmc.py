@@ -20,13 +20,9 @@ def fosmc_control(c, K, e, r_n, phi, gamma):
         Surface gains ``(c_1, ..., c_(n-1))``.
     K : float
         Switching gain.
-    e : ndarray
-        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
-        ``(n, N)`` for N runs.
-    r_n : float or ndarray
-        The n-th derivative of the reference.
-    phi, gamma : float or ndarray
-        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+    e, r_n, phi, gamma
+        The errors, the reference's n-th derivative and the canonical form, as
+        every kernel takes them (:class:`~smclab.laws.base.LawKernel`).
 
     Returns
     -------

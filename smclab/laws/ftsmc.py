@@ -26,13 +26,9 @@ def ftsmc_control(c, alpha, beta, p, q, K, s_floor, e, r_n, phi, gamma):
         Switching gain.
     s_floor : float
         Floor on ``|S|`` in the terminal term's derivative (see :class:`FTSMC`).
-    e : ndarray
-        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
-        ``(n, N)`` for N runs.
-    r_n : float or ndarray
-        The n-th derivative of the reference.
-    phi, gamma : float or ndarray
-        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+    e, r_n, phi, gamma
+        The errors, the reference's n-th derivative and the canonical form, as
+        every kernel takes them (:class:`~smclab.laws.base.LawKernel`).
 
     Returns
     -------

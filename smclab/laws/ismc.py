@@ -25,13 +25,9 @@ def ismc_control(c, k0, K, z, e, r_n, phi, gamma):
         Switching gain.
     z : float or ndarray
         The integral term of the manifold, one per run.
-    e : ndarray
-        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
-        ``(n, N)`` for N runs.
-    r_n : float or ndarray
-        The n-th derivative of the reference.
-    phi, gamma : float or ndarray
-        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+    e, r_n, phi, gamma
+        The errors, the reference's n-th derivative and the canonical form, as
+        every kernel takes them (:class:`~smclab.laws.base.LawKernel`).
 
     Returns
     -------

@@ -22,13 +22,9 @@ def pole_placement_control(k0, e, r_n, phi, gamma):
     ----------
     k0 : ndarray
         ``(k_1, ..., k_n)`` of ``rho_0 = -k0 . e``.
-    e : ndarray
-        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
-        ``(n, N)`` for N runs.
-    r_n : float or ndarray
-        The n-th derivative of the reference.
-    phi, gamma : float or ndarray
-        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+    e, r_n, phi, gamma
+        The errors, the reference's n-th derivative and the canonical form, as
+        every kernel takes them (:class:`~smclab.laws.base.LawKernel`).
 
     Returns
     -------

@@ -32,13 +32,9 @@ def super_twisting_control(c, k, omega, e, r_n, phi, gamma):
         ``(k_1, k_2, k_3, k_4)``.
     omega : float or ndarray
         The integral state, one per run.
-    e : ndarray
-        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
-        ``(n, N)`` for N runs.
-    r_n : float or ndarray
-        The n-th derivative of the reference.
-    phi, gamma : float or ndarray
-        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+    e, r_n, phi, gamma
+        The errors, the reference's n-th derivative and the canonical form, as
+        every kernel takes them (:class:`~smclab.laws.base.LawKernel`).
 
     Returns
     -------
@@ -74,13 +70,9 @@ def smooth_super_twisting_control(c, k, mu, z, e, r_n, phi, gamma):
         The smoothing exponent, ``>= 2``.
     z : float or ndarray
         The integral state, one per run.
-    e : ndarray
-        The tracking errors ``(e_1, ..., e_n)``: shape ``(n,)`` for one run,
-        ``(n, N)`` for N runs.
-    r_n : float or ndarray
-        The n-th derivative of the reference.
-    phi, gamma : float or ndarray
-        The canonical form's ``xi_n' = phi + gamma * rho`` at this state.
+    e, r_n, phi, gamma
+        The errors, the reference's n-th derivative and the canonical form, as
+        every kernel takes them (:class:`~smclab.laws.base.LawKernel`).
 
     Returns
     -------
