@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The unit tests that execute no notebook, on Python 3.13 (pyenv's, on the CI machine: the
-# newest; 3.12, between it and the README's 3.11, is left out to keep CI within its 20 minutes), less the compiled backend's and the sweep engine's own suites (see MODULES). The committed outputs are made, and nbval runs, on the README's Python (3.11):
+# newest; 3.12, between it and the README's 3.11, is left out to keep CI within its 20 minutes), less the compiled backend's and the sweep engine's own suites (see below). The committed outputs are made, and nbval runs, on the README's Python (3.11):
 # here nbval is off, and so is every test that starts a kernel (the report runner's tests,
 # the chapters' short report runs, the README's commands), since those check printed text
 # made on 3.11.
@@ -18,31 +18,12 @@ work="$(cd "$work" && pwd)"
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 start_all=$SECONDS
 
-# Deselects what starts a kernel: by module, by fixture (the chapters' quick_run, compare's
-# template_runs), and one test by name (test_chapter3 calls the report runner itself).
-cat > "$work/no_notebooks.py" <<'EOF'
-import pytest
-
-MODULES = {"test_report.py", "test_report_contents.py", "test_readme.py",
-           # the compiled backend's and the sweep engine's own suites: numba compiling every
-           # loop kind again, and Dask clusters, on each version would take CI past its 20
-           # minutes; the compiled backend still runs here (test_law_kernels, test_signals,
-           # test_explorer), and both suites run on 3.11, on two CPUs
-           "test_compiled.py", "test_sweep.py"}
-FIXTURES = {"quick_run", "quick_results", "template_runs"}
-NAMES = {"test_notebook_writes_the_promised_results"}
-
-
-def pytest_collection_modifyitems(config, items):
-    keep, drop = [], []
-    for item in items:
-        starts_kernel = (item.path.name in MODULES or bool(FIXTURES & set(getattr(item, "fixturenames", ())))
-                         or getattr(item, "originalname", None) in NAMES)
-        (drop if starts_kernel else keep).append(item)
-    if drop:
-        config.hook.pytest_deselected(items=drop)
-        items[:] = keep
-EOF
+# What starts a kernel is deselected by .ci/no_kernels.py. The compiled backend's and the
+# sweep engine's own suites are left out too: numba compiling every loop kind again, and
+# Dask clusters, on each version would take CI past its 20 minutes; the compiled backend
+# still runs here (test_law_kernels, test_signals, test_explorer), and both suites run on
+# 3.11, on two CPUs.
+skip_suites=(--ignore=tests/test_compiled.py --ignore=tests/test_sweep.py)
 
 status=0
 for version in 3.13; do
@@ -61,9 +42,9 @@ for version in 3.13; do
     fi
     echo "::: python $version: installed in $((SECONDS - start)) s"
     # addopts replaced: the same options without nbval; the plugin above deselects the rest.
-    if ! PYTHONPATH="$work" SMCLAB_CACHE="$work/cache-$version" MPLBACKEND=Agg \
-            "$venv/bin/python" -m pytest -q -p no:cacheprovider -p no_notebooks -p no:nbval \
-            -o addopts="-ra --doctest-modules" tests smclab; then
+    if ! PYTHONPATH="$PWD/.ci" SMCLAB_CACHE="$work/cache-$version" MPLBACKEND=Agg \
+            "$venv/bin/python" -m pytest -q -p no:cacheprovider -p no_kernels -p no:nbval \
+            -o addopts="-ra --doctest-modules" "${skip_suites[@]}" tests smclab; then
         status=1
     fi
     echo "::: python $version: $((SECONDS - start)) s"
