@@ -126,3 +126,12 @@ def test_an_erratum_link_leads_to_its_entry(tab):
     row = tab.locator(f"tr[id='{tab.url.split('#')[1]}']")
     assert int(row.locator("td").first.inner_text().strip()[1:]) == int(label[1:])
     assert row.is_visible()
+    # what is drawn at the row's top left corner is the row itself, not the theme's sticky header,
+    # and the row is marked as the one the link led to (smclab/report/templates/site.css)
+    on_top, marked = tab.evaluate("""id => { const row = document.getElementById(id), box = row.getBoundingClientRect();
+                                             const hit = document.elementFromPoint(box.left + 4, box.top + 2);
+                                             return [hit !== null && hit.closest('tr') === row,
+                                                     Number(getComputedStyle(row.cells[0]).fontWeight) >= 700]; }""",
+                                  tab.url.split("#")[1])
+    assert on_top, "the erratum's row is under the page's header"
+    assert marked, "the erratum's row is not marked as the link's target"

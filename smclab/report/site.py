@@ -29,7 +29,7 @@ from pathlib import Path
 
 from .errors import ReportError
 from .notebooks import notebook_kind
-from .pages import MATHJAX_URL, ensure_mathjax
+from .pages import MATHJAX_URL, TEMPLATES, ensure_mathjax
 
 #: The book's order and cross-links (see the comments in the file).
 BOOK_TOML = Path(__file__).with_name("book.toml")
@@ -107,6 +107,9 @@ def sphinx_settings(version: str, errata_ids: Sequence[str]) -> dict:
             "use_fullscreen_button": False,
             "navbar_persistent": [],
         },
+        # the site's own rules on top of the theme's (an erratum's row below the sticky header)
+        "html_static_path": [str(TEMPLATES / "site.css")],
+        "html_css_files": ["site.css"],
         # the executed notebooks are beside the pages already: no copy in _sources/
         "html_copy_source": False,
         "html_show_sourcelink": False,
