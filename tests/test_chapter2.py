@@ -291,3 +291,47 @@ def test_collocated_pfl_balances_with_a_full_state_outer_loop_but_not_on_q2_alon
     assert not pd.ok  # the pendulum falls past the horizontal
     with pytest.raises(ValueError, match="K"):
         CollocatedPFL(plant, kp=1.0, kd=1.0, K=[1.0, 2.0])
+
+
+def _swing_up_on_the_rated_wheel(pump):
+    plant = smclab.InertiaWheelPendulum(full_circle=True, wheel_limit=True)
+    balancer = LQR(plant, Q=[100.0, 1.0, 0.01], R=10000.0, states=(0, 1, 3))
+    law = EnergySwingUp(plant, k=50.0, tau_max=pump, balancer=balancer, theta_switch=0.3)
+    return plant, smclab.simulate(plant, law, [np.pi - 0.05, 0, 0, 0], 10.0, gamma_min=0.0,
+                                  u_max=plant.params.tau_max)
+
+
+def test_the_rated_wheel_speed_is_a_stated_limit_of_the_data():
+    rows = {r["symbol"]: r for r in smclab.data.read_table(
+        "inertia_wheel_params.csv", required=("symbol", "value", "source"), numeric=("value",),
+        optional=("quantity", "unit"))}
+    assert rows["omega_max"]["unit"] == "rad/s" and "smclab choice" in rows["omega_max"]["source"]
+    assert smclab.InertiaWheelParams.from_table().omega_max == rows["omega_max"]["value"] > 0
+    with pytest.raises(TypeError, match=r"wheel_limit = 1 must be True or False"):
+        smclab.InertiaWheelPendulum(wheel_limit=1)
+
+
+def test_pumping_at_the_full_torque_spins_the_wheel_past_its_rated_speed():
+    """The wheel's second line of (2.1), d12 (q1'' + q2'') = tau, integrates to the momentum
+    d12 (q1' + q2') = int tau dt: with the held torque at its limit the wheel passes the rated
+    speed within the first half swing, and the run stops there."""
+    plant, res = _swing_up_on_the_rated_wheel(pump=smclab.InertiaWheelParams.from_table().tau_max)
+    p = plant.params
+    assert not res.status.ok and "wheel within its rated speed" in str(res.status)
+    k = int(np.flatnonzero(np.isfinite(res.x[3]))[-1])             # the last recorded sample
+    momentum = p.d12 * (res.x[1, :k + 1] + res.x[3, :k + 1])
+    impulse = np.concatenate([[0.0], np.cumsum(res.u[:k]) * res.Ts])
+    np.testing.assert_allclose(momentum, impulse, atol=1e-9)   # the model keeps (2.1)'s second line
+    # every recorded sample within the rating, the last one a sample's torque impulse short of it
+    assert np.all(np.abs(res.x[3, :k + 1]) < p.omega_max)
+    assert p.omega_max - abs(res.x[3, k]) < 2 * p.tau_max * res.Ts / p.I_2
+    assert 0 < res.t[k] < np.pi * np.sqrt((p.d11 - p.d12) / p.mgl)      # within half a swing
+    assert p.tau_max * np.pi * np.sqrt((p.d11 - p.d12) / p.mgl) / p.I_2 > p.omega_max
+
+
+def test_a_weaker_pump_swings_up_within_the_rated_wheel_speed():
+    plant, res = _swing_up_on_the_rated_wheel(pump=0.04)
+    assert res.status.ok
+    assert np.max(np.abs(res.x[3])) < plant.params.omega_max         # on the whole recorded run
+    assert np.max(np.abs(res.u)) <= plant.params.tau_max
+    assert abs(smclab.laws.classical.wrap_angle(res.x[0, -1])) < 1e-3 and abs(res.x[3, -1]) < 1e-2

@@ -58,6 +58,17 @@ class InertiaWheelPendulum(Model):
         leaves that range stops ("the pendulum fell"). ``True`` removes the
         constraint, for a swing-up from hanging down by laws that feed back
         the state, not the canonical form.
+    wheel_limit : bool, default False
+        ``True`` adds the wheel's rated speed ``omega_max`` as a constraint: a
+        run whose wheel turns faster than it relative to the pendulum,
+        ``|q2'| >= omega_max``, stops ("the wheel over its rated speed"), as
+        the cart-pole's run stops at the end of its track.
+
+    Raises
+    ------
+    TypeError
+        If `full_circle` or `wheel_limit` is not a bool (or `params` not an
+        InertiaWheelParams).
     """
 
     state_names = ("q1", "q1_dot", "q2", "q2_dot")
@@ -66,13 +77,13 @@ class InertiaWheelPendulum(Model):
     output_name = "y"
     params_class = InertiaWheelParams
 
-    def __init__(self, params=None, full_circle=False):
+    def __init__(self, params=None, full_circle=False, wheel_limit=False):
         super().__init__(params)
-        if not isinstance(full_circle, bool):
-            raise TypeError(
-                f"InertiaWheelPendulum: full_circle = {full_circle!r} must be True or False"
-            )
+        for name, value in (("full_circle", full_circle), ("wheel_limit", wheel_limit)):
+            if not isinstance(value, bool):
+                raise TypeError(f"InertiaWheelPendulum: {name} = {value!r} must be True or False")
         self.full_circle = full_circle
+        self.wheel_limit = wheel_limit
 
     def mechanics(self, x, p=None, ns=np):
         """The inertia matrix and the bias terms of (2.1) at state(s) ``x``.
@@ -117,15 +128,28 @@ class InertiaWheelPendulum(Model):
 
     @cached_property
     def constraints(self):
-        if self.full_circle:
-            return ()
-        return (
-            Constraint(
-                "pendulum above the horizontal",
-                "|q1| < pi/2",
-                "q1",
-                "rad",
-                quantity=lambda x: x[0],
-                holds=lambda q: np.abs(q) < np.pi / 2,
-            ),
-        )
+        out = ()
+        if not self.full_circle:
+            out += (
+                Constraint(
+                    "pendulum above the horizontal",
+                    "|q1| < pi/2",
+                    "q1",
+                    "rad",
+                    quantity=lambda x: x[0],
+                    holds=lambda q: np.abs(q) < np.pi / 2,
+                ),
+            )
+        if self.wheel_limit:
+            omega_max = self.params.omega_max
+            out += (
+                Constraint(
+                    "wheel within its rated speed",
+                    f"|q2'| < omega_max = {float(np.max(omega_max)):g} rad/s",
+                    "q2_dot",
+                    "rad/s",
+                    quantity=lambda x: x[3],
+                    holds=lambda w: np.abs(w) < omega_max,
+                ),
+            )
+        return out
