@@ -145,6 +145,14 @@ def test_table_5_1_switching_amplitudes_against_a_10_volt_actuator():
     assert rows["ISMC"].values["K"] / gamma > 10 > rows["FTSMC"].values["K"] / gamma
 
 
+def test_the_ball_and_beams_one_input_limit_is_erratum_e37s_assumption():
+    """The rig's limit in data/scenarios.toml, used by the twin and the bounded-input runs of 06
+    (and notebook 05's twin), is the +-10 that E37 states as our assumption."""
+    e37 = next(e for e in smclab.data.errata() if e["id"] == "E37")
+    u_max = scenario("rig")["u_max"]
+    assert f"|rho| <= {u_max:g}" in e37["effect"] and "assumption" in e37["effect"]
+
+
 # -- the notebook's JSON results (run once, short) ----------------------------------------
 QUICK = {"horizon": 3.0, "window": 1.0, "mus": [2.0, 3.0], "lipschitz_factors": [0.0, 4.0],
          "t_twin": 12.0, "u_limits": [10.0], "t_step": 1.0, "alphas": [0.9], "t_tora": 4.0}
@@ -172,6 +180,9 @@ def test_results_hold_every_section_with_its_baseline(quick_results):
                for k, v in sta.items())
     assert r["friction"]["parameters"] == dataclasses.asdict(BallBeamFriction.from_table())
     assert r["tora"]["relative_degree"] == 4
+    assert r["tora"]["tau_max"] == smclab.models.Tora().params.tau_max          # one limit, from data/
+    assert r["parameters"]["u_max"] == r["bounded_inputs"]["u_max"] == scenario("rig")["u_max"]
+    assert all(m["max_abs_tau"] <= r["tora"]["tau_max"] for m in r["tora"]["runs"].values() if m["status"] == "ok")
 
 
 def test_results_show_the_anti_windup_keeping_sigma_at_zero(quick_results):

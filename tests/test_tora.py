@@ -21,7 +21,9 @@ def tora():
 def test_tora_table_has_a_source_for_every_value():
     rows = read_table("tora_params.csv", required=("symbol", "value", "source"), numeric=("value",),
                       optional=("quantity", "unit"))
-    assert {r["symbol"] for r in rows} == {"M", "m", "e", "I_p", "k"} and all(r["source"] for r in rows)
+    assert {r["symbol"] for r in rows} == {"M", "m", "e", "I_p", "k", "tau_max"} and all(r["source"] for r in rows)
+    limit = next(r for r in rows if r["symbol"] == "tau_max")
+    assert limit["unit"] == "N m" and limit["source"].startswith("smclab choice")   # stated, not cited
 
 
 def test_tora_is_the_euler_lagrange_equations(tora):
@@ -75,8 +77,10 @@ def test_ismc_tracks_the_centre_of_mass_on_the_tora(tora):
     K, ts = 2.0, 1e-3
     law = smclab.ISMC.from_poles(c=(1.0, 1.0, 1.0), poles=[-2.0, -2.5, -3.0, -3.5], K=K, reference=ref)
     d = 1e-3                                                     # N m
-    res = smclab.simulate(tora, law, [0.0, 0.0, 0.0, 0.0], 10.0, Ts=ts, disturbance=lambda t: d * np.sin(3 * t))
+    res = smclab.simulate(tora, law, [0.0, 0.0, 0.0, 0.0], 10.0, Ts=ts, disturbance=lambda t: d * np.sin(3 * t),
+                          u_max=tora.params.tau_max)
     assert res.ok
+    assert np.max(np.abs(res.u)) < 0.5 * tora.params.tau_max    # the limit of data/ never binds here
     gamma_max = float(np.max(tora.normal_form.gamma(res.x)))
     assert np.max(np.abs(res.sigma)) < 2 * ts * (K + gamma_max * d)
     late = res.t >= 7.0
