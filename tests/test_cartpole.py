@@ -114,3 +114,66 @@ def test_no_output_of_full_relative_degree_while_the_iwp_has_one(plant):
     # exact feedback linearisation (Isidori, Thm. 4.2.3) needs span{g, ad_f g, ad_f^2 g} involutive
     assert _distribution_ranks(plant, (0.1, 0.2, 0.0, 0.0)) == (3, 4)
     assert _distribution_ranks(smclab.InertiaWheelPendulum(), (0.1, 0.2, 0.0, 0.0)) == (3, 3)
+
+
+def _ackermann_surface(lam):
+    """Ackermann and Utkin (1998): c^T = e_4^T C^-1 (A + lam I)^3 on the linearisation with the
+    cart's acceleration as input (Ogata's A with theta'' = g/l theta - a/l, x'' = a)."""
+    p = CartPoleParams.from_table()
+    A = np.array([[0, 1, 0, 0], [p.g / p.l, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 0.0]])
+    B = np.array([[0.0], [-1 / p.l], [0.0], [1.0]])
+    c = np.linalg.inv(control.ctrb(A, B))[-1] @ np.linalg.matrix_power(A + lam * np.eye(4), 3)
+    return A, B, c
+
+
+def test_ackermanns_surface_puts_the_sliding_motion_at_the_chosen_poles():
+    A, B, c = _ackermann_surface(2.0)
+    assert c @ B.ravel() == pytest.approx(1.0)
+    A_eq = A - B @ (c @ A)[None, :] / (c @ B)[0]              # the equivalent control's loop
+    np.testing.assert_allclose(np.sort(np.linalg.eigvals(A_eq).real), [-2, -2, -2, 0], atol=1e-4)
+
+
+def test_the_surface_has_relative_degree_one_with_the_lagrangians_input_gain():
+    """gamma = d sigma'/dF from the accelerations of the Lagrangian written here."""
+    _, _, c = _ackermann_surface(2.0)
+    plant = CartPole(surface=c)
+    nf = plant.normal_form
+    assert nf.relative_degree == 1 and plant.output_name == "sigma"
+    xs, F, (th_dd, x_dd) = lagrangian_accelerations()
+    gamma = sp.diff(c[1] * th_dd + c[3] * x_dd, F)
+    p = plant.params
+    at = {S.g: p.g, S.M: p.M, S.m: p.m, S.l: p.l}
+    for th in (0.0, 0.3, 1.0, 1.4):
+        expected = float(gamma.subs(at).subs(xs[0], th))
+        assert float(nf.gamma(np.array([th, 0.3, 0.1, -0.2]))) == pytest.approx(expected, rel=1e-9)
+        assert expected == pytest.approx((c[3] - c[1] * np.cos(th) / p.l) / (p.M + p.m * np.sin(th) ** 2))
+    with pytest.raises(ValueError, match=r"surface = \(1, 2\) must be four finite numbers"):
+        CartPole(surface=(1, 2))
+
+
+def test_fosmc_on_the_surface_reaches_it_at_sigma0_over_k_and_balances_within_the_limits():
+    """sigma' = -K sign(sigma) on the nominal plant: the reaching time is |sigma(0)|/K."""
+    _, _, c = _ackermann_surface(2.0)
+    plant, K = CartPole(surface=c), 0.5
+    p = plant.params
+    res = smclab.simulate(plant, smclab.FOSMC(c=(), K=K), [0.1, 0, 0, 0], 8.0, Ts=1e-3, u_max=p.F_max,
+                          gamma_min=K / p.F_max)
+    assert res.ok
+    band = 2e-3 * K                                            # twice the sampled band Ts K
+    t_reach = res.t[np.argmax(np.abs(res.sigma) < band)]      # entering it band/K early, to a sample
+    assert t_reach == pytest.approx(abs(c[0] * 0.1) / K, abs=band / K + 2e-3)
+    assert np.max(np.abs(res.u)) <= p.F_max and np.max(np.abs(res.x[2])) < p.x_max
+    assert abs(res.x[0, -1]) < 1e-3 and abs(res.x[2, -1]) < 1e-2
+
+
+def test_the_design_stops_where_the_input_gain_falls_below_k_over_f_max():
+    _, _, c = _ackermann_surface(2.0)
+    plant, K = CartPole(surface=c), 0.5
+    p = plant.params
+    res = smclab.simulate(plant, smclab.FOSMC(c=(), K=K), [1.0, 0, 0, 0], 2.0, Ts=1e-3, u_max=p.F_max,
+                          gamma_min=K / p.F_max)
+    assert res.status.code == "singular"
+    k = int(np.flatnonzero(np.isfinite(res.x[0]))[-1])
+    th = res.x[0, k]     # by hand: |gamma| near K/F_max there, short of the zero cos(theta) = c4 l / c2
+    assert abs((c[3] - c[1] * np.cos(th) / p.l) / (p.M + p.m * np.sin(th) ** 2)) < 1.2 * K / p.F_max
+    assert abs(th) < np.arccos(c[3] * p.l / c[1])

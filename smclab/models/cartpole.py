@@ -63,7 +63,15 @@ class CartPole(Model):
     The inertial coupling ``m12 = m l cos(theta)`` vanishes at ``theta = +-pi/2``
     (pole horizontal): non-collocated PFL exists only for ``|theta| < pi/2``,
     collocated PFL everywhere. The output is the cart position ``x`` (relative
-    degree 2, with the pole as its zero dynamics).
+    degree 2, with the pole as its zero dynamics), or with `surface` a linear
+    function of the state, ``sigma = c1 theta + c2 theta' + c3 x + c4 x'``, of
+    relative degree 1 where its input gain
+
+    .. math::
+        \gamma = \frac{c_4 - c_2\cos\theta / l}{M + m\sin^2\theta}
+
+    does not vanish: a sliding surface for a law on the canonical form of order 1
+    (the cart-pole has no output of relative degree 4, remark E61).
 
     Parameters
     ----------
@@ -71,11 +79,15 @@ class CartPole(Model):
         Default: ``data/cartpole_params.csv``.
     track : bool, default True
         Stop a run whose cart leaves ``|x| < x_max``.
+    surface : sequence of 4 floats, optional
+        ``(c1, c2, c3, c4)``: make the output ``sigma = c . x`` instead of ``x``.
 
     Raises
     ------
     TypeError
         If `track` is not a bool (or `params` not a CartPoleParams).
+    ValueError
+        If `surface` is not four finite numbers.
     """
 
     state_names = ("theta", "theta_dot", "x", "x_dot")
@@ -84,11 +96,21 @@ class CartPole(Model):
     output_name = "x"
     params_class = CartPoleParams
 
-    def __init__(self, params=None, track=True):
+    def __init__(self, params=None, track=True, surface=None):
         super().__init__(params)
         if not isinstance(track, bool):
             raise TypeError(f"CartPole: track = {track!r} must be True or False")
         self.track = track
+        if surface is not None:
+            c = np.asarray(surface, dtype=float)
+            if c.shape != (4,) or not np.all(np.isfinite(c)):
+                raise ValueError(
+                    f"CartPole: surface = {surface!r} must be four finite numbers "
+                    "(c1, c2, c3, c4) of sigma = c1 theta + c2 theta' + c3 x + c4 x'"
+                )
+            surface = tuple(float(v) for v in c)
+            self.output_name = "sigma"
+        self.surface = surface
 
     def mechanics(self, x, p=None, ns=np):
         """The inertia matrix and bias terms of (2.1) at state(s) ``x``, ``q = (theta, x)``.
@@ -123,7 +145,10 @@ class CartPole(Model):
         return (x[1], theta_ddot, x[3], x_ddot)
 
     def output(self, x, p=None, ns=np):
-        return x[2]
+        if self.surface is None:
+            return x[2]
+        c1, c2, c3, c4 = self.surface
+        return c1 * x[0] + c2 * x[1] + c3 * x[2] + c4 * x[3]
 
     def pendulum_energy(self, x, p=None):
         """Energy of the pole, zero upright at rest, ``-2 m g l`` hanging at rest.
