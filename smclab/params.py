@@ -266,6 +266,9 @@ class InertiaWheelParams(ParameterSet):
         Wheel mass (kg) and moment of inertia (kg m^2).
     tau_max : float
         The motor's torque limit, N m.
+    omega_max : float
+        The wheel's rated speed relative to the pendulum, rad/s (a limit like
+        ``tau_max``: ``InertiaWheelPendulum(wheel_limit=True)`` stops a run beyond it).
     """
 
     _table = "inertia_wheel_params.csv"
@@ -279,6 +282,7 @@ class InertiaWheelParams(ParameterSet):
     m_2: float
     I_2: float
     tau_max: float
+    omega_max: float
     d11: float = field(init=False, repr=False)
     d12: float = field(init=False, repr=False)
     mgl: float = field(init=False, repr=False)
@@ -309,6 +313,9 @@ class ToraParams(ParameterSet):
         Moment of inertia of the proof mass about its centre of mass, kg m^2.
     k : float
         Spring stiffness, N/m.
+    tau_max : float
+        The motor's torque limit, N m: a limit, not dynamics; every run of the
+        plant clips to it (``simulate(..., u_max=p.tau_max)``).
     """
 
     _table = "tora_params.csv"
@@ -318,3 +325,4 @@ class ToraParams(ParameterSet):
     e: float
     I_p: float
     k: float
+    tau_max: float

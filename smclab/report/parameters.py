@@ -379,6 +379,7 @@ def check_value(name: str, value: Any, type_name: str, notebook: str = "the note
 #: (poles, weights, gain pairs, ranges), so that a wrong length is refused before the
 #: notebook runs rather than failing inside it. Keyed by notebook stem.
 FREE_LENGTH: dict[str, frozenset] = {
+    "02_underactuated_classics": frozenset({"cp_theta0"}),
     "03_sliding_mode_fundamentals": frozenset({"ssta_k", "ssta_mu", "portrait_x0", "ft_s_floors", "Ts_list"}),
     "04_ismc_ball_beam": frozenset({"mass_factors"}),
     "05_comparative_study": frozenset({"u_max_sweep"}),
