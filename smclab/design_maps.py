@@ -5,9 +5,13 @@ what turns its Dataset into the design answers of notebook 07: which points meet
 stated :class:`MapSpecification` (and which are too close to a threshold for the
 answer to be trusted to the last bit), where a gain takes its polynomial out of
 the Hurwitz region (:func:`hurwitz_boundary`, from the polynomial alone), the
-non-dominated points of two costs (:func:`pareto_front`), and the growth rate
+non-dominated points of two costs (:func:`pareto_front`), the growth rate
 of a run's error envelope (:func:`envelope_rate`), which on a sliding surface is
-the surface polynomial's slowest root.
+the surface polynomial's slowest root, and robustness maps: one point's runs over
+plants perturbed at a grid of uncertainty levels (:func:`perturbation_sweep`), the
+fraction of them meeting the specification (:meth:`MapSpecification.counts`,
+level by level up to the one where it is shown below a threshold: :func:`level_counts`)
+and the last level of the grid at which it stays above a threshold (:func:`grid_margin`).
 """
 
 from __future__ import annotations
@@ -25,6 +29,11 @@ __all__ = [
     "hurwitz_boundary",
     "pareto_front",
     "envelope_rate",
+    "perturbation_sweep",
+    "level_counts",
+    "count_margins",
+    "GridMargin",
+    "grid_margin",
 ]
 
 
@@ -118,6 +127,46 @@ class MapSpecification:
             loose = loose & (r <= 1 + self.margin)
             tight = tight & (r <= 1 - self.margin)
         return (loose & ~tight).fillna(False).astype(bool)
+
+    def slack(self, ds):
+        """By how much each run clears the nearest threshold, as a fraction of it.
+
+        Parameters
+        ----------
+        ds : xarray.Dataset
+            As for :meth:`met`.
+
+        Returns
+        -------
+        xarray.DataArray of float
+            ``min(1 - value / threshold)`` over the criteria: positive for a run that
+            meets the specification, ``-inf`` for one that did not finish.
+        """
+        ratios = self._ratios(ds)
+        worst = ratios[0]
+        for r in ratios[1:]:
+            worst = np.maximum(worst, r)
+        return (1 - worst).fillna(-np.inf)
+
+    def counts(self, ds, dim="draw"):
+        """How many runs along `dim` meet the specification, clear of the margin and at all.
+
+        Parameters
+        ----------
+        ds : xarray.Dataset
+            As for :meth:`met`.
+        dim : str, default "draw"
+            The dimension counted over (the perturbed plants).
+
+        Returns
+        -------
+        tight, loose : xarray.DataArray of int
+            The runs that meet it by more than the margin, and those that meet it or
+            are marginal: a count a CPU's rounding cannot move lies between the two,
+            and where they are equal it cannot move at all.
+        """
+        met, marginal = self.met(ds), self.marginal(ds)
+        return (met & ~marginal).sum(dim), (met | marginal).sum(dim)
 
     def as_dict(self):
         """The thresholds by name (for JSON results).
@@ -289,3 +338,312 @@ def envelope_rate(t, error, split, t_end=None):
     first = (t >= split - width) & (t < split)
     second = (t >= split) & (t <= t_end)
     return np.log(e[..., second].max(-1) / e[..., first].max(-1)) / width
+
+
+def perturbation_sweep(plant, law, levels, *, n_draws, seed, parameters=("m", "J_1"), **kwargs):
+    """One law's sweep over plants perturbed at each of a grid of uncertainty levels.
+
+    At level ``l`` each run's plant has each of `parameters` multiplied by a factor
+    log-uniform on ``[1/l, l]``, and, if the disturbance is a
+    :class:`~smclab.disturbances.Sinusoid` with a nonzero amplitude, its amplitude
+    too: the uncertainties are scaled together. The same seed at every level gives
+    every run the same uniform numbers, so run ``i`` at level ``l`` has the factors
+    ``l ** u_i`` (common random numbers: the levels differ in the level only). The
+    controller keeps the nominal plant (:func:`smclab.sweep`'s default). Each level
+    is one :func:`smclab.sweep` in this process, one chunk per simulate call: the
+    function is meant to be one task of a larger computation (a Dask task, say).
+
+    Parameters
+    ----------
+    plant : Model
+        The nominal plant.
+    law : Law
+        The law at the point studied.
+    levels : sequence of float
+        The uncertainty levels, each above 1, increasing.
+    n_draws : int
+        Perturbed plants per level.
+    seed : int
+        Seed of the draws (:func:`smclab.sweep`).
+    parameters : sequence of str, default ("m", "J_1")
+        The plant's parameters that are perturbed (the ball mass and the beam's
+        moment of inertia).
+    **kwargs
+        The other arguments of :func:`smclab.sweep` (``x0``, ``t_final``, ``Ts``,
+        ``disturbance``, ``sensor``, ``window``, ``grid``, ...); not ``draws``,
+        ``n_draws``, ``seed``, ``client`` or ``scheduler``.
+
+    Returns
+    -------
+    xarray.Dataset
+        The sweeps' Datasets stacked along a new first dimension ``level``.
+
+    Raises
+    ------
+    ValueError
+        If a level is not above 1, the levels do not increase, or `kwargs` hold an
+        argument this function sets.
+    """
+    import xarray as xr
+
+    from .disturbances import Sinusoid
+    from .sweep import sweep
+
+    levels = validation.array("perturbation_sweep", "levels", levels, rule="finite")
+    if levels.ndim != 1 or np.any(levels <= 1) or np.any(np.diff(levels) <= 0):
+        raise ValueError(
+            f"perturbation_sweep: levels = {levels.tolist()} must be above 1 and increase"
+        )
+    taken = sorted({"draws", "n_draws", "seed", "client", "scheduler"} & set(kwargs))
+    if taken:
+        raise ValueError(f"perturbation_sweep: {taken} are set by the function; leave them out")
+    nominal = {name: float(getattr(plant.params, name)) for name in parameters}
+    d = kwargs.get("disturbance")
+    if isinstance(d, Sinusoid) and np.all(np.asarray(d.values()[0]) != 0):
+        nominal["disturbance.amplitude"] = float(d.values()[0])
+    out = []
+    for level in levels:
+        draws = {k: ("loguniform", v / level, v * level) for k, v in nominal.items()}
+        ds = sweep(
+            plant,
+            law,
+            draws=draws,
+            n_draws=n_draws,
+            seed=seed,
+            scheduler="synchronous",
+            chunk_size=int(n_draws),
+            **{"progress": False, **kwargs},
+        )
+        out.append(ds)
+    return xr.concat(out, dim="level", combine_attrs="drop_conflicts").assign_coords(level=levels)
+
+
+def level_counts(
+    plant, law, spec, levels, *, n_draws, seed, threshold=0.95, confidence=0.95, **kwargs
+):
+    """The runs meeting `spec` at each level, up to the first level where they are shown too few.
+
+    The levels are run one after the other (:func:`perturbation_sweep`); after a level
+    at which even the count that includes the marginal runs has its interval's upper
+    end below `threshold`, the fraction is shown to be below it there, and
+    :func:`grid_margin` cannot depend on the levels after it: they are not run.
+
+    Parameters
+    ----------
+    plant, law
+        As :func:`perturbation_sweep`.
+    spec : MapSpecification
+        What each run must meet.
+    levels : sequence of float
+        The uncertainty levels, above 1, increasing.
+    n_draws, seed
+        As :func:`perturbation_sweep`.
+    threshold : float, default 0.95
+        The fraction the margin is about.
+    confidence : float, default 0.95
+        Of the Clopper-Pearson intervals (:func:`smclab.robustness.proportion`).
+    **kwargs
+        As :func:`perturbation_sweep`.
+
+    Returns
+    -------
+    dict
+        ``levels`` (those run), ``tight`` and ``loose`` (:meth:`MapSpecification.counts`
+        at each, lists of int), ``n`` (`n_draws`) and ``status`` (how many runs ended
+        how, over the levels run).
+    """
+    from .robustness import proportion
+    from .sweep import sweep
+
+    if "grid" in kwargs:
+        raise ValueError("level_counts: no grid; one point, one condition per call")
+    levels = [float(v) for v in levels]
+    out = {"levels": [], "tight": [], "loose": [], "n": int(n_draws), "status": {}}
+    sweep_kwargs = {k: v for k, v in kwargs.items() if k != "progress"}
+    nominal = sweep(plant, law, scheduler="synchronous", progress=False, **sweep_kwargs)
+    tight, loose = spec.counts(nominal)
+    out["nominal"] = {"tight": int(tight.sum()), "loose": int(loose.sum())}
+    if not out["nominal"]["loose"]:
+        return out
+    for level in levels:
+        ds = perturbation_sweep(plant, law, [level], n_draws=n_draws, seed=seed, **sweep_kwargs)
+        tight, loose = spec.counts(ds)
+        out["levels"].append(level)
+        out["tight"].append(int(tight.sum()))
+        out["loose"].append(int(loose.sum()))
+        for code in np.unique(ds.status.values):
+            out["status"][str(code)] = out["status"].get(str(code), 0) + int(
+                (ds.status.values == code).sum()
+            )
+        if proportion(out["loose"][-1], n_draws, confidence).high < threshold:
+            break
+    return out
+
+
+def count_margins(counts, levels, threshold=0.95, confidence=0.95):
+    """The grid margins of a :func:`level_counts` result: from the clear runs, from all.
+
+    The grid is the nominal plant (level 1, one run: a fraction of 0 or 1, exact)
+    followed by `levels`; levels that were not run (past the one where the fraction
+    was shown below `threshold`, or all of them after a nominal failure) cannot
+    change the margin and are left out.
+
+    Parameters
+    ----------
+    counts : dict
+        A :func:`level_counts` result.
+    levels : sequence of float
+        The levels it was given.
+    threshold, confidence : float, default 0.95
+
+    Returns
+    -------
+    tight, loose : GridMargin
+        From the runs that meet the specification clear of its margin, and from
+        those that meet it or are marginal.
+    """
+    from .robustness import Proportion, proportion
+
+    grid = [1.0, *[float(v) for v in levels]]
+    out = []
+    for which in ("tight", "loose"):
+        k0 = float(counts["nominal"][which])
+        props = [Proportion(int(k0), 1, k0, k0, k0, float(confidence), "nominal")]
+        props += [proportion(k, counts["n"], confidence) for k in counts[which]]
+        out.append(grid_margin(grid[: len(props)], props, threshold, grid=grid))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class GridMargin:
+    """The last level of a grid at which a fraction is still at or above a threshold.
+
+    Attributes
+    ----------
+    level : float or None
+        The level before the first one at which the estimated fraction falls below
+        the threshold; None if it is below at the first level already; the last level
+        if it never falls below (then `beyond` is True).
+    low : float or None
+        The same for the intervals' lower ends: up to it the fraction is shown to be
+        at or above the threshold at every level (at the intervals' confidence).
+    high : float or None
+        The same for the upper ends: past the level after it, the fraction is shown
+        to be below the threshold.
+    threshold : float
+    beyond, low_beyond, high_beyond : bool
+        Whether the estimate, the lower ends, the upper ends never fall below.
+    """
+
+    level: float | None
+    low: float | None
+    high: float | None
+    threshold: float
+    beyond: bool
+    low_beyond: bool
+    high_beyond: bool
+
+    def text(self, fmt="{:g}", first=None):
+        """``"1.5 (1.25-2)"``: the margin and its interval, as levels of the grid.
+
+        ``"<1.1"`` where the fraction is below the threshold at the first level
+        (`first`), ``">=3"`` where it never falls below up to the last.
+
+        Parameters
+        ----------
+        fmt : str, default "{:g}"
+            Format of a level.
+        first : float, optional
+            The grid's first level (for the ``"<"`` form); default ``"the first"``.
+
+        Returns
+        -------
+        str
+        """
+
+        def one(value, beyond):
+            if value is None:
+                return "<" + (fmt.format(first) if first is not None else "the first")
+            return (">=" if beyond else "") + fmt.format(value)
+
+        return (
+            f"{one(self.level, self.beyond)} "
+            f"({one(self.low, self.low_beyond)}-{one(self.high, self.high_beyond)})"
+        )
+
+    def as_dict(self):
+        """The margin's fields by name (for JSON results).
+
+        Returns
+        -------
+        dict
+        """
+        return {
+            "level": self.level,
+            "low": self.low,
+            "high": self.high,
+            "threshold": self.threshold,
+            "beyond_grid": self.beyond,
+            "low_beyond_grid": self.low_beyond,
+            "high_beyond_grid": self.high_beyond,
+        }
+
+
+def grid_margin(levels, proportions, threshold=0.95, grid=None):
+    """The last level of a grid up to which a fraction stays at or above `threshold`.
+
+    Unlike :func:`smclab.robustness.margin`, which interpolates between levels, the
+    answer is a level of the grid: a run more or fewer moves it only where it moves a
+    fraction across the threshold.
+
+    Parameters
+    ----------
+    levels : sequence of float
+        The uncertainty levels, increasing.
+    proportions : sequence of Proportion
+        The fraction at each level (:func:`smclab.robustness.proportion`).
+    threshold : float, default 0.95
+    grid : sequence of float, optional
+        The whole grid, when `levels` are only its first levels (the others not
+        run, being past a level where the fraction is already below): a fraction
+        that never falls below on `levels` is then "beyond" only if `levels` is
+        the whole grid.
+
+    Returns
+    -------
+    GridMargin
+
+    Raises
+    ------
+    ValueError
+        If there is not one proportion per level or the levels do not increase.
+
+    Examples
+    --------
+    >>> from smclab.robustness import proportion
+    >>> ps = [proportion(80, 80), proportion(78, 80), proportion(60, 80)]
+    >>> grid_margin([1.1, 1.5, 2.0], ps).text()
+    '1.5 (1.1-1.5)'
+    """
+    levels = np.asarray(levels, dtype=float)
+    proportions = tuple(proportions)
+    if levels.ndim != 1 or levels.size != len(proportions) or levels.size == 0:
+        raise ValueError(
+            f"grid_margin: {levels.size} levels for {len(proportions)} proportions; give one each"
+        )
+    if np.any(np.diff(levels) <= 0):
+        raise ValueError(f"grid_margin: levels {levels.tolist()} must increase")
+
+    whole = levels.size == (levels.size if grid is None else len(grid))
+
+    def last(values):
+        below = np.flatnonzero(np.asarray(values) < threshold)
+        if below.size == 0:
+            return float(levels[-1]), whole
+        j = int(below[0])
+        return (None if j == 0 else float(levels[j - 1])), False
+
+    est, beyond = last([p.estimate for p in proportions])
+    low, low_beyond = last([p.low for p in proportions])
+    high, high_beyond = last([p.high for p in proportions])
+    return GridMargin(est, low, high, float(threshold), beyond, low_beyond, high_beyond)
