@@ -86,7 +86,8 @@ def test_a_perturbed_run_is_the_single_simulation_of_that_plant(setting):
         assert u[0] == pytest.approx(u[1], rel=1e-12)
         assert np.all(np.abs(u) <= 1)
     point = ds.sel(level=3.0).isel(draw=1)
-    runs_plant = smclab.BallBeam(params=plant.params.replace(m=float(point["m"]), J_1=float(point["J_1"])))
+    params = plant.params.replace(m=float(point["m"]), J_1=float(point["J_1"]))
+    runs_plant = smclab.BallBeam(params=params)
     d = Sinusoid(float(point["disturbance.amplitude"]), 2.0, offset=0.1)
     res = smclab.simulate(runs_plant, law, kw["x0"], kw["t_final"], Ts=kw["Ts"], disturbance=d,
                           controller_model=plant, backend="numba")
