@@ -448,9 +448,17 @@ def level_counts(
     Returns
     -------
     dict
+        ``nominal`` (the counts, 0 or 1, of the one run on the nominal plant, run
+        first: if it fails even with the marginal runs, no level is run),
         ``levels`` (those run), ``tight`` and ``loose`` (:meth:`MapSpecification.counts`
         at each, lists of int), ``n`` (`n_draws`) and ``status`` (how many runs ended
         how, over the levels run).
+
+    Raises
+    ------
+    ValueError
+        If `kwargs` hold a ``grid`` (one point and one condition per call), or as
+        :func:`perturbation_sweep`.
     """
     from .robustness import proportion
     from .sweep import sweep
