@@ -1,15 +1,14 @@
 #!/usr/bin/env bash
-# The unit tests that execute no notebook, on Python 3.13 (pyenv's, on the CI machine: the
-# newest; 3.12, between it and the README's 3.11, is left out to keep CI within its 20 minutes), less the compiled backend's and the sweep engine's own suites (see below). The committed outputs are made, and nbval runs, on the README's Python (3.11):
-# here nbval is off, and so is every test that starts a kernel (the report runner's tests,
-# the chapters' short report runs, the README's commands), since those check printed text
-# made on 3.11.
+# The core of the unit tests, and the doctests, on Python 3.13 (pyenv's, on the CI machine:
+# the newest; 3.12, between it and the README's 3.11, is left out to keep CI within its 20
+# minutes). The committed outputs are made, and nbval and the whole suite run, on the
+# README's Python (3.11); here nbval is off.
 #
 #   .ci/other_pythons.sh WORK      WORK: a folder for the venvs, caches and logs
 #
 # For each version: a fresh venv, `pip install -r environment.txt` (a pin that does not
 # install on that version fails the run, and pip's message says which), then pytest over
-# tests/ and smclab/ (doctests included). Exit status: 0 if every version passes, else 1.
+# the modules below and smclab/ (doctests). Exit status: 0 if every version passes, else 1.
 set -uo pipefail
 
 work="${1:?usage: .ci/other_pythons.sh WORK_FOLDER}"
@@ -18,12 +17,15 @@ work="$(cd "$work" && pwd)"
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 start_all=$SECONDS
 
-# What starts a kernel is deselected by .ci/no_kernels.py. The compiled backend's and the
-# sweep engine's own suites are left out too: numba compiling every loop kind again, and
-# Dask clusters, on each version would take CI past its 20 minutes; the compiled backend
-# still runs here (test_law_kernels, test_signals, test_explorer), and both suites run on
-# 3.11, on two CPUs.
-skip_suites=(--ignore=tests/test_compiled.py --ignore=tests/test_sweep.py)
+# The doctests (every module of smclab imported) and the test modules of the package's
+# core: packaging, data, models, canonical form, laws, simulator (numpy and compiled),
+# sensors, metrics, robustness. The chapters' tests, the report machinery, the sweep
+# engine and nbval run on 3.11 (the committed outputs are made there); on each further
+# version they would take CI past its 20 minutes.
+core=(test_install.py test_imports.py test_data.py test_gains.py test_models.py
+      test_normal_form.py test_laws.py test_law_kernels.py test_simulate.py test_single_run.py
+      test_signals.py test_sensors.py test_metrics.py test_stable.py test_robustness.py
+      test_design_maps.py)
 
 status=0
 for version in 3.13; do
@@ -42,9 +44,9 @@ for version in 3.13; do
     fi
     echo "::: python $version: installed in $((SECONDS - start)) s"
     # addopts replaced: the same options without nbval; the plugin above deselects the rest.
-    if ! PYTHONPATH="$PWD/.ci" SMCLAB_CACHE="$work/cache-$version" MPLBACKEND=Agg \
-            "$venv/bin/python" -m pytest -q -p no:cacheprovider -p no_kernels -p no:nbval \
-            -o addopts="-ra --doctest-modules" "${skip_suites[@]}" tests smclab; then
+    if ! SMCLAB_CACHE="$work/cache-$version" MPLBACKEND=Agg \
+            "$venv/bin/python" -m pytest -q -p no:cacheprovider -p no:nbval \
+            -o addopts="-ra --doctest-modules" "${core[@]/#/tests/}" smclab; then
         status=1
     fi
     echo "::: python $version: $((SECONDS - start)) s"
