@@ -633,15 +633,9 @@ def grid_margin(levels, proportions, threshold=0.95, grid=None):
     >>> grid_margin([1.1, 1.5, 2.0], ps).text()
     '1.5 (1.1-1.5)'
     """
-    levels = np.asarray(levels, dtype=float)
-    proportions = tuple(proportions)
-    if levels.ndim != 1 or levels.size != len(proportions) or levels.size == 0:
-        raise ValueError(
-            f"grid_margin: {levels.size} levels for {len(proportions)} proportions; give one each"
-        )
-    if np.any(np.diff(levels) <= 0):
-        raise ValueError(f"grid_margin: levels {levels.tolist()} must increase")
+    from .robustness import _levels_and_proportions
 
+    levels, proportions = _levels_and_proportions("grid_margin", levels, proportions)
     whole = levels.size == (levels.size if grid is None else len(grid))
 
     def last(values):

@@ -439,6 +439,26 @@ class Margin:
         )
 
 
+def _levels_and_proportions(caller, levels, proportions):
+    """`levels` as a float array and `proportions` as a tuple, one each, the levels increasing.
+
+    Raises
+    ------
+    ValueError
+        Naming `caller`, if there is not one proportion per level or the levels do
+        not increase.
+    """
+    levels = np.asarray(levels, dtype=float)
+    proportions = tuple(proportions)
+    if levels.ndim != 1 or levels.size != len(proportions) or levels.size == 0:
+        raise ValueError(
+            f"{caller}: {levels.size} levels for {len(proportions)} proportions; give one each"
+        )
+    if np.any(np.diff(levels) <= 0):
+        raise ValueError(f"{caller}: levels {levels.tolist()} must increase")
+    return levels, proportions
+
+
 def _crossing(levels, values, threshold, scale):
     """``(level, below_grid, beyond_grid)`` where `values` first fall below `threshold`."""
     x = np.log(levels) if scale == "log" else np.asarray(levels, dtype=float)
@@ -484,14 +504,7 @@ def margin(levels, proportions, threshold=0.95, scale="linear"):
     >>> m.text()
     '2.2 (1.1-2.6)'
     """
-    levels = np.asarray(levels, dtype=float)
-    proportions = tuple(proportions)
-    if levels.ndim != 1 or levels.size != len(proportions) or levels.size == 0:
-        raise ValueError(
-            f"margin: {levels.size} levels for {len(proportions)} proportions; give one each"
-        )
-    if np.any(np.diff(levels) <= 0):
-        raise ValueError(f"margin: levels {levels.tolist()} must increase")
+    levels, proportions = _levels_and_proportions("margin", levels, proportions)
     if scale not in ("linear", "log") or (scale == "log" and np.any(levels <= 0)):
         raise ValueError(f"margin: scale = {scale!r} must be 'linear' or 'log' (positive levels)")
     est, below, beyond = _crossing(levels, [p.estimate for p in proportions], threshold, scale)
