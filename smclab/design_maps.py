@@ -77,14 +77,15 @@ class MapSpecification:
         if m >= 1:
             raise ValueError(f"MapSpecification: margin = {m:g} must be below 1")
 
-    def _ratios(self, ds):
-        """Each criterion's value over its threshold (NaN where the run did not finish)."""
+    def _worst(self, ds):
+        """The largest of the criteria's values over their thresholds (NaN where the run
+        did not finish): a run meets the specification where it is at most 1."""
         ok = ds["status"] == "ok"
-        return [
-            (ds["settling_time"] / self.settling_time).where(ok),
-            (ds["steady_state_error"] / self.steady_state_error).where(ok),
-            (ds["max_abs_u"] / self.max_abs_u).where(ok),
-        ]
+        worst = np.maximum(
+            ds["settling_time"] / self.settling_time,
+            ds["steady_state_error"] / self.steady_state_error,
+        )
+        return np.maximum(worst, ds["max_abs_u"] / self.max_abs_u).where(ok)
 
     def met(self, ds):
         """Whether each run of a sweep's Dataset meets the specification.
@@ -100,11 +101,7 @@ class MapSpecification:
         xarray.DataArray of bool
             False for runs that stopped or were invalid.
         """
-        ratios = self._ratios(ds)
-        out = ratios[0] <= 1
-        for r in ratios[1:]:
-            out = out & (r <= 1)
-        return out.fillna(False).astype(bool)
+        return (self._worst(ds) <= 1).fillna(False).astype(bool)
 
     def marginal(self, ds):
         """Runs whose verdict a relative change of `margin` in one criterion could flip.
@@ -120,13 +117,8 @@ class MapSpecification:
             True where a finished run passes every criterion within ``1 + margin``
             and fails or nearly fails one within ``1 - margin``.
         """
-        ratios = self._ratios(ds)
-        loose = ratios[0] <= 1 + self.margin
-        tight = ratios[0] <= 1 - self.margin
-        for r in ratios[1:]:
-            loose = loose & (r <= 1 + self.margin)
-            tight = tight & (r <= 1 - self.margin)
-        return (loose & ~tight).fillna(False).astype(bool)
+        worst = self._worst(ds)
+        return ((worst <= 1 + self.margin) & ~(worst <= 1 - self.margin)).fillna(False).astype(bool)
 
     def slack(self, ds):
         """By how much each run clears the nearest threshold, as a fraction of it.
@@ -142,11 +134,7 @@ class MapSpecification:
             ``min(1 - value / threshold)`` over the criteria: positive for a run that
             meets the specification, ``-inf`` for one that did not finish.
         """
-        ratios = self._ratios(ds)
-        worst = ratios[0]
-        for r in ratios[1:]:
-            worst = np.maximum(worst, r)
-        return (1 - worst).fillna(-np.inf)
+        return (1 - self._worst(ds)).fillna(-np.inf)
 
     def counts(self, ds, dim="draw"):
         """How many runs along `dim` meet the specification, clear of the margin and at all.
