@@ -184,8 +184,10 @@ class Controller:
         return hurwitz_roots(self.polynomial())[1]
 
     def _check_hurwitz(self, what):
+        if not self.strict:  # nothing to refuse: a gain map builds thousands of these
+            return
         roots, ok = hurwitz_roots(self.polynomial())
-        if not ok and self.strict:
+        if not ok:
             raise ValueError(
                 f"{self.name}: {what} gives the characteristic polynomial "
                 f"{poly_string(self.polynomial())} with roots "
