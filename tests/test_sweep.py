@@ -78,6 +78,7 @@ def test_metrics_are_those_of_single_simulate_calls(backend, reference):
             "steady_state_error": metrics.steady_state_error(t, y, 0.22, window),
             "energy": metrics.energy(t, u),
             "chattering_index": metrics.chattering_index(t, u, window=window),
+            "chattering_amplitude": metrics.chattering_spectrum(t, u, window=window, min_frequency=5.0)[1],
             "max_abs_u": np.max(np.abs(u)),
             "max_abs_sigma": metrics.sigma_accuracy(t, res.sigma, window),
         }
@@ -93,7 +94,8 @@ def test_the_dataset_is_labelled(reference):
     assert dict(reference.sizes) == {"K": 2, "c3": 2, "draw": 3}
     assert list(reference.K.values) == [20.0, 50.0]
     for name in ("settling_time", "overshoot", "steady_state_error", "energy",
-                 "chattering_index", "max_abs_u", "max_abs_sigma", "status", "reason", "m"):
+                 "chattering_index", "chattering_amplitude", "max_abs_u", "max_abs_sigma", "status",
+                 "reason", "m"):
         assert name in reference
     assert reference.m.dims == ("draw",)
 
@@ -181,6 +183,29 @@ def test_a_store_of_another_sweep_is_refused(tmp_path, reference):
     with pytest.raises(ValueError, match=r"grid\['K'\]: store has \[20.0, 50.0\], this call "
                                          r"\[20.0, 60.0\]"):
         small(scheduler="synchronous", store=path, grid={"K": [20.0, 60.0], "c3": [20.0, 24.0]})
+
+
+def test_a_store_written_with_other_metrics_is_refused(tmp_path, reference):
+    """A store from before chattering_amplitude lacks its array: reading it would fail
+    half-way, so opening it is refused, naming the metrics."""
+    path = tmp_path / "old.zarr"
+    small(scheduler="synchronous", store=path)
+    group = zarr.open_group(str(path), mode="r+")
+    described = dict(group.attrs["sweep"])
+    described["metrics"] = {k: v for k, v in described["metrics"].items() if k != "chattering_amplitude"}
+    group.attrs["sweep"] = described
+    with pytest.raises(ValueError, match="metrics"):
+        small(scheduler="synchronous", store=path)
+
+
+def test_a_window_too_short_for_a_spectrum_leaves_the_amplitude_nan():
+    # 11 samples: below chattering_spectrum's 16, which it refuses; the other metrics stand
+    with pytest.raises(ValueError, match="at least 16"):
+        metrics.chattering_spectrum(np.arange(11) * 1e-3, np.ones(11))
+    ds = small(scheduler="synchronous", window=0.01, n_draws=1)
+    assert set(ds.status.values.ravel()) == {"ok"}
+    assert np.all(np.isnan(ds.chattering_amplitude.values))
+    assert np.all(np.isfinite(ds.chattering_index.values))
 
 
 _KILLED = """

@@ -16,7 +16,11 @@ from .. import metrics
 from ..simulator import simulate
 from .spec import build_law
 
-__all__ = ["run_chunk", "METRICS", "STATUS_CODES", "simulate_point"]
+__all__ = ["run_chunk", "METRICS", "STATUS_CODES", "CHATTER_MIN_FREQUENCY", "simulate_point"]
+
+#: Chattering is measured at or above this frequency (Hz): above the loop's bandwidth and
+#: the disturbance's frequency (notebook 05's ``chatter_min_frequency``).
+CHATTER_MIN_FREQUENCY = 5.0
 
 #: The float metrics of a run: name -> what it is (the Dataset's ``long_name``).
 METRICS = {
@@ -25,6 +29,9 @@ METRICS = {
     "steady_state_error": "mean |y - target| over the steady-state window",
     "energy": "control energy J = int u^2 dt (5.51)",
     "chattering_index": "total variation of u per second over the steady-state window",
+    "chattering_amplitude": "amplitude of the largest spectral peak of u at or above "
+    f"{CHATTER_MIN_FREQUENCY:g} Hz over the steady-state window (metrics.chattering_spectrum; "
+    "NaN where the window is too short or its Nyquist frequency too low)",
     "max_abs_u": "max |u| over the run",
     "max_abs_sigma": "max |sigma| over the steady-state window",
     "t_stop": "time at which the run was stopped (s; NaN if it finished)",
@@ -178,10 +185,17 @@ def measure_into(res, window, out):
     w = t >= t[-1] - win
     tw, yw, uw = t[w], y[..., w], u[..., w]
     out["max_abs_sigma"][ok] = metrics.sigma_accuracy(tw, sigma[..., w], win)
+    # chattering_spectrum's own conditions (16 samples, a peak below the Nyquist frequency):
+    # a window that cannot show chattering leaves the amplitude NaN rather than fail the sweep
+    spectrum = tw.size >= 16 and CHATTER_MIN_FREQUENCY < 0.5 / (tw[1] - tw[0])
     for j, i in enumerate(np.flatnonzero(ok)):
         out["steady_state_error"][i] = metrics.steady_state_error(tw, yw[j], target, win)
         out["energy"][i] = metrics.energy(t, u[j])
         out["chattering_index"][i] = metrics.chattering_index(tw, uw[j], window=win)
+        if spectrum:
+            out["chattering_amplitude"][i] = metrics.chattering_spectrum(
+                tw, uw[j], min_frequency=CHATTER_MIN_FREQUENCY
+            )[1]
 
 
 def simulate_point(spec, start, stop=None):

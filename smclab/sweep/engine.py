@@ -200,7 +200,8 @@ def sweep(
     xarray.Dataset
         Dimensions: the grid's axes (coordinates: their values) and ``draw``.
         Variables: ``settling_time``, ``overshoot``, ``steady_state_error``,
-        ``energy`` (J), ``chattering_index``, ``max_abs_u``, ``max_abs_sigma``
+        ``energy`` (J), ``chattering_index``, ``chattering_amplitude`` (the input's
+        largest spectral peak at or above 5 Hz), ``max_abs_u``, ``max_abs_sigma``
         (steady state), ``t_stop`` (float, NaN where not applicable),
         ``status`` (``"ok"``, ``"diverged"``, ``"left domain"``, ``"singular"``,
         ``"invalid"``), ``reason`` (str, empty for ``"ok"``) and each drawn

@@ -740,6 +740,7 @@ def _model(model):
 
 def _describe(spec, controller_model):
     from .. import __version__
+    from .chunk import METRICS  # chunk imports this module
 
     plant, law = spec["plant"], spec["law"]
     d = {
@@ -771,5 +772,7 @@ def _describe(spec, controller_model):
         "n_draws": spec["n_draws"],
         "seed": spec["seed"],
         "chunk_size": spec["chunk_size"],
+        # what each run is reduced to: a store written with other metrics is another sweep's
+        "metrics": METRICS,
     }
     return json.loads(json.dumps(_jsonable(d)))

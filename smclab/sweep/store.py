@@ -18,7 +18,7 @@ from .chunk import METRICS
 
 __all__ = ["SweepStore", "StoreMismatch"]
 
-_FORMAT = 1
+_FORMAT = 2  # 2: chattering_amplitude
 
 
 class StoreMismatch(ValueError):
