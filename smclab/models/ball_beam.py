@@ -134,14 +134,7 @@ class BallBeam(Model):
                 quantity=lambda x: x[0],
                 holds=lambda r: (r >= 0) & (r <= L),
             ),
-            Constraint(
-                "beam angle",
-                "|beta| < pi/2",
-                "beta",
-                "rad",
-                quantity=lambda x: x[2],
-                holds=lambda b: np.abs(b) < np.pi / 2,
-            ),
+            Constraint.symmetric("beam angle", "|beta| < pi/2", "beta", "rad", 2, np.pi / 2),
         )
 
     @cached_property

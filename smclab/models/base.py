@@ -53,6 +53,28 @@ class Constraint:
     quantity: object
     holds: object
 
+    @classmethod
+    def symmetric(cls, name, rule, label, unit, index, limit):
+        """The common case: state ``x[index]`` within ``|x[index]| < limit``.
+
+        `limit` may be a number or a per-run array (a batched parameter); the
+        arguments are otherwise the attributes' own.
+
+        Examples
+        --------
+        >>> c = Constraint.symmetric("beam angle", "|beta| < pi/2", "beta", "rad", 2, np.pi / 2)
+        >>> bool(c.holds(c.quantity([0.1, 0.0, 1.6, 0.0])))
+        False
+        """
+        return cls(
+            name,
+            rule,
+            label,
+            unit,
+            quantity=lambda x: x[index],
+            holds=lambda value: np.abs(value) < limit,
+        )
+
     def message(self, value) -> str:
         text = f"{float(value):.6g} {self.unit}"
         if self.holds(float(text.split()[0])):  # the rounded value looks valid

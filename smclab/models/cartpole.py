@@ -180,13 +180,5 @@ class CartPole(Model):
         if not self.track:
             return ()
         x_max = self.params.x_max
-        return (
-            Constraint(
-                "cart on the track",
-                f"|x| < x_max = {float(np.max(x_max)):g} m",
-                "x",
-                "m",
-                quantity=lambda x: x[2],
-                holds=lambda pos: np.abs(pos) < x_max,
-            ),
-        )
+        rule = f"|x| < x_max = {float(np.max(x_max)):g} m"
+        return (Constraint.symmetric("cart on the track", rule, "x", "m", 2, x_max),)

@@ -130,26 +130,18 @@ class InertiaWheelPendulum(Model):
     def constraints(self):
         out = ()
         if not self.full_circle:
+            rule = "|q1| < pi/2"
             out += (
-                Constraint(
-                    "pendulum above the horizontal",
-                    "|q1| < pi/2",
-                    "q1",
-                    "rad",
-                    quantity=lambda x: x[0],
-                    holds=lambda q: np.abs(q) < np.pi / 2,
+                Constraint.symmetric(
+                    "pendulum above the horizontal", rule, "q1", "rad", 0, np.pi / 2
                 ),
             )
         if self.wheel_limit:
             omega_max = self.params.omega_max
+            rule = f"|q2'| < omega_max = {float(np.max(omega_max)):g} rad/s"
             out += (
-                Constraint(
-                    "wheel within its rated speed",
-                    f"|q2'| < omega_max = {float(np.max(omega_max)):g} rad/s",
-                    "q2_dot",
-                    "rad/s",
-                    quantity=lambda x: x[3],
-                    holds=lambda w: np.abs(w) < omega_max,
+                Constraint.symmetric(
+                    "wheel within its rated speed", rule, "q2_dot", "rad/s", 3, omega_max
                 ),
             )
         return out

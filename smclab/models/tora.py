@@ -56,13 +56,9 @@ class Tora(Model):
 
     @cached_property
     def constraints(self):
+        rule = "|theta| < pi/2"
         return (
-            Constraint(
-                "proof mass on the cart's near side",
-                "|theta| < pi/2",
-                "theta",
-                "rad",
-                quantity=lambda x: x[2],
-                holds=lambda th: np.abs(th) < np.pi / 2,
+            Constraint.symmetric(
+                "proof mass on the cart's near side", rule, "theta", "rad", 2, np.pi / 2
             ),
         )
