@@ -184,12 +184,24 @@ def test_a_sweep_list_may_have_any_length_but_its_rows_keep_theirs():
         rp.resolve_parameters([nb03], overrides={"sta_k": [1.0, 1.1, 1.2]})
 
 
-def test_free_length_lists_name_real_list_parameters():
-    """The table of sweep lists names parameters that exist, are lists, and in that notebook."""
-    for stem, names in rp.FREE_LENGTH.items():
-        declared = rp.notebook_parameters(NOTEBOOKS / f"{stem}.ipynb")
-        for name in names:
-            assert declared[name]["inferred_type_name"].startswith("list"), (stem, name)
+def test_the_free_length_mark_is_on_list_parameters_only():
+    """A help comment saying "(any length)" frees a list's length; on a number it would
+    mean nothing, and a sweep list without it would refuse every other length."""
+    marked = 0
+    for path in sorted(NOTEBOOKS.glob("[0-9]*.ipynb")):
+        for name, d in rp.notebook_parameters(path).items():
+            if rp.FREE_LENGTH_MARK in d["help"]:
+                marked += 1
+                assert d["inferred_type_name"].startswith("list"), (path.name, name)
+    assert marked >= 10
+
+
+def test_a_marked_list_takes_any_length_and_an_unmarked_one_its_default_s(tmp_path):
+    nb07 = NOTEBOOKS / "07_design_maps.ipynb"
+    assert rp.FREE_LENGTH_MARK in rp.notebook_parameters(nb07)["rob_Ts"]["help"]
+    assert rp.resolve_parameters([nb07], overrides={"rob_Ts": [0.002]})[nb07] == {"rob_Ts": [0.002]}
+    with pytest.raises(rp.ParameterError, match=r"'rob_range' .* must be a list of 2 elements"):
+        rp.resolve_parameters([nb07], overrides={"rob_range": [1.25, 4.0, 16.0]})
 
 
 def test_a_p_that_means_different_things_in_several_notebooks_needs_a_prefix(tmp_path):

@@ -57,7 +57,7 @@ from .notebooks import TEMPLATE_PREFIX, find_notebooks, select_notebooks
 from .pages import MATHJAX_DIR, MATHJAX_URL
 from .parameters import (
     RESULTS_PARAMETER,
-    FREE_LENGTH,
+    FREE_LENGTH_MARK,
     check_shape,
     check_value,
     format_parameter_table,

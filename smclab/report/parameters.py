@@ -374,17 +374,11 @@ def check_value(name: str, value: Any, type_name: str, notebook: str = "the note
     raise ParameterError(message)
 
 
-#: List parameters whose length is the user's to choose (sweeps: one run, row or figure
-#: per element); every other list parameter must keep the length of its declared default
-#: (poles, weights, gain pairs, ranges), so that a wrong length is refused before the
-#: notebook runs rather than failing inside it. Keyed by notebook stem.
-FREE_LENGTH: dict[str, frozenset] = {
-    "02_underactuated_classics": frozenset({"cp_theta0"}),
-    "03_sliding_mode_fundamentals": frozenset({"ssta_k", "ssta_mu", "portrait_x0", "ft_s_floors", "Ts_list"}),
-    "04_ismc_ball_beam": frozenset({"mass_factors"}),
-    "05_comparative_study": frozenset({"u_max_sweep"}),
-    "06_future_directions": frozenset({"mus", "lipschitz_factors", "u_limits", "alphas"}),
-}
+#: A list parameter whose help comment carries this mark has a length that is the user's
+#: to choose (a sweep: one run, row or figure per element); every other list parameter
+#: must keep the length of its declared default (poles, weights, gain pairs, ranges), so
+#: that a wrong length is refused before the notebook runs rather than failing inside it.
+FREE_LENGTH_MARK = "(any length)"
 
 
 def _literal(text: str) -> Any:
@@ -414,7 +408,7 @@ def check_shape(name: str, value: Any, default: str, notebook: str = "the notebo
     notebook : str, optional
         The notebook's name, for the message.
     free_length : bool, optional
-        Whether the list's own length is free (:data:`FREE_LENGTH`).
+        Whether the list's own length is free (its help carries :data:`FREE_LENGTH_MARK`).
 
     Raises
     ------
@@ -579,7 +573,7 @@ def resolve_parameters(
             try:
                 check_value(name, value, type_name, p.name)
                 check_shape(name, value, declared[p][name]["default"], p.name,
-                            free_length=name in FREE_LENGTH.get(p.stem, ()))
+                            free_length=FREE_LENGTH_MARK in declared[p][name]["help"])
             except ParameterError as exc:
                 problems.append(str(exc))
             # `-p K 8` for `K: float`: the notebook should see 8.0, as with the default.
