@@ -14,28 +14,9 @@ import numpy as np
 
 from .. import metrics
 from ..simulator import simulate
-from .spec import build_law
+from .spec import CHATTER_MIN_FREQUENCY, METRICS, build_law
 
 __all__ = ["run_chunk", "METRICS", "STATUS_CODES", "CHATTER_MIN_FREQUENCY", "simulate_point"]
-
-#: Chattering is measured at or above this frequency (Hz): above the loop's bandwidth and
-#: the disturbance's frequency (notebook 05's ``chatter_min_frequency``).
-CHATTER_MIN_FREQUENCY = 5.0
-
-#: The float metrics of a run: name -> what it is (the Dataset's ``long_name``).
-METRICS = {
-    "settling_time": "2 % settling time of the output (s; inf if not settled)",
-    "overshoot": "overshoot of the output past the target (% of the step)",
-    "steady_state_error": "mean |y - target| over the steady-state window",
-    "energy": "control energy J = int u^2 dt (5.51)",
-    "chattering_index": "total variation of u per second over the steady-state window",
-    "chattering_amplitude": "amplitude of the largest spectral peak of u at or above "
-    f"{CHATTER_MIN_FREQUENCY:g} Hz over the steady-state window (metrics.chattering_spectrum; "
-    "NaN where the window is too short or its Nyquist frequency too low)",
-    "max_abs_u": "max |u| over the run",
-    "max_abs_sigma": "max |sigma| over the steady-state window",
-    "t_stop": "time at which the run was stopped (s; NaN if it finished)",
-}
 
 #: Status codes as stored (int8) and as shown in the Dataset.
 STATUS_CODES = ("ok", "diverged", "left domain", "singular", "invalid")
