@@ -725,3 +725,8 @@ def test_notebooks_follow_the_pattern(path):
     counts = [c.execution_count for c in nb.cells if c.cell_type == "code"]
     assert counts == list(range(1, len(counts) + 1)), "committed executed in order: run `python -m smclab refresh`"
     assert nb.metadata.kernelspec.name == "python3"
+    # A warning in the committed outputs is a bug to fix, and it names the install path of
+    # the machine that made it, so nbval fails it on every other machine.
+    stderr = [(i, o.text) for i, c in enumerate(nb.cells) for o in c.get("outputs", [])
+              if o.get("name") == "stderr"]
+    assert stderr == [], "committed outputs with stderr (a warning?)"
