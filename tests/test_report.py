@@ -196,7 +196,7 @@ def test_the_free_length_mark_is_on_list_parameters_only():
     assert marked >= 10
 
 
-def test_a_marked_list_takes_any_length_and_an_unmarked_one_its_default_s(tmp_path):
+def test_a_marked_list_takes_any_length_and_an_unmarked_one_keeps_its_default_length():
     nb07 = NOTEBOOKS / "07_design_maps.ipynb"
     assert rp.FREE_LENGTH_MARK in rp.notebook_parameters(nb07)["rob_Ts"]["help"]
     assert rp.resolve_parameters([nb07], overrides={"rob_Ts": [0.002]})[nb07] == {"rob_Ts": [0.002]}
