@@ -465,6 +465,42 @@ def test_kernels_run_on_this_python():
     assert manager.kernel_spec.argv[:3] == [sys.executable, "-m", "ipykernel_launcher"]
 
 
+def test_a_finished_kernel_is_shut_down_without_a_sigint_but_can_still_be_interrupted():
+    """jupyter_client sends SIGINT before every shutdown; one that lands in a message
+    handler makes ipykernel print an ERROR line on the user's terminal. The signals the
+    manager sends are recorded where it sends them."""
+    import asyncio
+    import signal
+
+    async def session():
+        manager = kernels.kernel_manager_class()(kernel_name="python3")
+        sent = []
+        send = manager._async_signal_kernel
+
+        async def record(signum):
+            sent.append(signum)
+            await send(signum)
+
+        manager._async_signal_kernel = record
+        await manager.start_kernel()
+        client = manager.client()
+        client.start_channels()
+        try:
+            await client.wait_for_ready(timeout=60)   # an idle kernel, as after its last cell
+            await manager.interrupt_kernel()          # what a cell's timeout does
+            interrupted = list(sent)
+            await manager.shutdown_kernel()
+        finally:
+            client.stop_channels()
+            if await manager.is_alive():
+                await manager.shutdown_kernel(now=True)
+        return interrupted, sent, await manager.is_alive()
+
+    interrupted, sent, alive = asyncio.run(session())
+    assert interrupted == [signal.SIGINT]
+    assert signal.SIGINT not in sent[1:] and not alive
+
+
 # --------------------------------------------------------------------------
 # Figures: inline whatever MPLBACKEND says, and never lost silently
 # --------------------------------------------------------------------------

@@ -54,6 +54,16 @@ def kernel_manager_class():
         def _transport_encryption_default(self):
             return "auto" if zmq.has("curve") else "disabled"
 
+        # jupyter_client interrupts a kernel before every shutdown, in case it is still
+        # busy. Ours are shut down after their last cell; a SIGINT that lands while
+        # ipykernel handles a late message makes it print "[IPKernelApp] ERROR |
+        # KeyboardInterrupt caught in kernel." on the user's terminal (seen in a book
+        # run). `interrupt_kernel`, which a cell's timeout uses, still interrupts.
+        async def _async_interrupt_kernel(self):
+            if self.shutting_down:
+                return
+            await super()._async_interrupt_kernel()
+
     return CurrentEnvKernelManager
 
 
