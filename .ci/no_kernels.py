@@ -1,7 +1,9 @@
 """A pytest plugin (``-p no_kernels``, with ``.ci/`` on ``PYTHONPATH``) that deselects the
-tests which start a Jupyter kernel: by module (the report runner's and the README's
-tests), by fixture (the chapters' ``quick_run``, compare's ``template_runs``), and one
-test by name (test_chapter3 calls the report runner itself).
+tests which start a Jupyter kernel inside modules that otherwise compute numbers: by
+fixture (the chapters' ``quick_run``, compare's ``template_runs``) and one test by name
+(test_chapter3 calls the report runner itself). The modules that are all kernels (the
+report runner's, the README's) ``.ci/run`` leaves out by name with the others that
+compute nothing a CPU can change.
 
 Used by ``other-cpu`` (``.ci/run``): on the emulated AVX2 CPU the ``report`` check
 executes every notebook in full and compares its outputs with the committed ones, the
@@ -10,14 +12,12 @@ stricter check of what those short runs compute.
 
 import pytest
 
-MODULES = {"test_report.py", "test_report_contents.py", "test_readme.py"}
 FIXTURES = {"quick_run", "quick_results", "template_runs"}
 NAMES = {"test_notebook_writes_the_promised_results"}
 
 
 def _starts_kernel(item):
-    return (item.path.name in MODULES
-            or bool(FIXTURES & set(getattr(item, "fixturenames", ())))
+    return (bool(FIXTURES & set(getattr(item, "fixturenames", ())))
             or getattr(item, "originalname", None) in NAMES)
 
 
