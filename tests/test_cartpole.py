@@ -151,13 +151,20 @@ def test_the_surface_has_relative_degree_one_with_the_lagrangians_input_gain():
         CartPole(surface=(1, 2))
 
 
+def _fosmc_on_the_surface(theta0, t_final, K=0.5):
+    """FOSMC of order 1 on the poles-at-2 surface, within F_max, stopped where |gamma| < K/F_max."""
+    _, _, c = _ackermann_surface(2.0)
+    plant = CartPole(surface=c)
+    p = plant.params
+    res = smclab.simulate(plant, smclab.FOSMC(c=(), K=K), [theta0, 0, 0, 0], t_final, Ts=1e-3, u_max=p.F_max,
+                          gamma_min=K / p.F_max)
+    return res, c, p
+
+
 def test_fosmc_on_the_surface_reaches_it_at_sigma0_over_k_and_balances_within_the_limits():
     """sigma' = -K sign(sigma) on the nominal plant: the reaching time is |sigma(0)|/K."""
-    _, _, c = _ackermann_surface(2.0)
-    plant, K = CartPole(surface=c), 0.5
-    p = plant.params
-    res = smclab.simulate(plant, smclab.FOSMC(c=(), K=K), [0.1, 0, 0, 0], 8.0, Ts=1e-3, u_max=p.F_max,
-                          gamma_min=K / p.F_max)
+    K = 0.5
+    res, c, p = _fosmc_on_the_surface(0.1, 8.0, K)
     assert res.ok
     band = 2e-3 * K                                            # twice the sampled band Ts K
     t_reach = res.t[np.argmax(np.abs(res.sigma) < band)]      # entering it band/K early, to a sample
@@ -167,11 +174,8 @@ def test_fosmc_on_the_surface_reaches_it_at_sigma0_over_k_and_balances_within_th
 
 
 def test_the_design_stops_where_the_input_gain_falls_below_k_over_f_max():
-    _, _, c = _ackermann_surface(2.0)
-    plant, K = CartPole(surface=c), 0.5
-    p = plant.params
-    res = smclab.simulate(plant, smclab.FOSMC(c=(), K=K), [1.0, 0, 0, 0], 2.0, Ts=1e-3, u_max=p.F_max,
-                          gamma_min=K / p.F_max)
+    K = 0.5
+    res, c, p = _fosmc_on_the_surface(1.0, 2.0, K)
     assert res.status.code == "singular"
     k = int(np.flatnonzero(np.isfinite(res.x[0]))[-1])
     th = res.x[0, k]     # by hand: |gamma| near K/F_max there, short of the zero cos(theta) = c4 l / c2
