@@ -2,8 +2,9 @@
 
     python .ci/compare_outputs.py REPORT_FOLDER [NOTEBOOK_FOLDER]
 
-CI's other-cpu check runs `smclab report` on the emulated AVX2 CPU and then this, instead
-of a second nbval pass that would execute every notebook once more: each code cell of
+CI's report check runs `smclab report` on the machine's own CPU and then this (the tests
+check's nbval runs on the emulated AVX2 CPU), instead of a second nbval pass that would
+execute every notebook once more: each code cell of
 an executed notebook (papermill's injected-parameters cell left out) is compared with the
 same cell of the committed notebook by nbval's own comparison (`IPyNbCell.compare_outputs`,
 with the sanitize file pyproject.toml names, the same skipped keys, streams coalesced the

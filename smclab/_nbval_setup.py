@@ -15,6 +15,11 @@ tests/conftest.py holds what the unit tests share. Only the test extra needs it
   same variables (:data:`smclab.report.KERNEL_ENV`). The hook below sets them
   only while a notebook's cell is set up, so pytest's own process keeps its
   environment.
+* Those figures are shown as text and not drawn
+  (:func:`smclab.report.kernels.text_figures_env`): nbval compares a figure's
+  text, ``<Figure size ... with N Axes>``, and skips its PNG, so drawing it would
+  only cost time (about a third of a plotting notebook's). ``smclab report``
+  draws every figure and fails a notebook that loses one.
 * The sanitize file named in pyproject.toml is found from the repository's root
   when pytest runs elsewhere.
 * matplotlib's font cache is built before any kernel starts: on a fresh machine
@@ -26,6 +31,7 @@ from pathlib import Path
 import pytest
 
 from smclab.report import KERNEL_ENV
+from smclab.report.kernels import text_figures_env
 
 
 @pytest.hookimpl(wrapper=True)
@@ -33,7 +39,7 @@ def pytest_runtest_setup(item):
     if item.path.suffix != ".ipynb":
         return (yield)
     with pytest.MonkeyPatch.context() as env:
-        for name, value in KERNEL_ENV.items():
+        for name, value in {**KERNEL_ENV, **text_figures_env()}.items():
             env.setenv(name, value)
         return (yield)
 

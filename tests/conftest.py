@@ -44,14 +44,15 @@ def rng():
 def quick_run(tmp_path_factory):
     """``quick_run(notebook, parameters)``: the notebook executed by ``smclab report``'s
     runner with short parameters, its JSON results (each chapter's module-scoped
-    ``quick_results`` fixture calls it once)."""
+    ``quick_results`` fixture calls it once). Its figures are not drawn: the tests read
+    its results."""
     import json
 
     from smclab import report as rp
 
     def run(notebook, parameters):
         out = tmp_path_factory.mktemp(notebook.stem)
-        result = rp.run_notebook(notebook, out, parameters, progress=False)
+        result = rp.run_notebook(notebook, out, parameters, progress=False, figures=False)
         assert result.status == "ok", result.error
         return json.loads((out / f"{notebook.stem}.json").read_text())
     return run

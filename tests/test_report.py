@@ -537,6 +537,19 @@ def test_refresh_shows_the_figures_with_mplbackend_agg(tmp_path, monkeypatch):
     assert _figures(tmp_path / "plots.ipynb") == [0, 1, 2]
 
 
+def test_a_run_without_figures_shows_each_by_its_text_and_draws_none(tmp_path):
+    """figures=False (the tests' short runs; nbval's kernels the same way): every figure the
+    committed notebook shows is still shown, by the text nbval compares, with no PNG."""
+    result = rp.run_notebook(PLOTS, tmp_path, {}, progress=False, figures=False)
+    assert result.status == "ok", result.error
+    nb = nbformat.read(tmp_path / "plots.ipynb", as_version=4)
+    shown = [[o["data"] for o in c.outputs if o.get("output_type") == "display_data"] for c in nb.cells
+             if c.cell_type == "code" and "injected-parameters" not in c.metadata.get("tags", [])]
+    assert [len(d) for d in shown] == _figures(PLOTS) == [0, 1, 2]
+    assert all(set(data) == {"text/plain"} and data["text/plain"].startswith("<Figure size")
+               for cell in shown for data in cell)
+
+
 def test_report_fails_a_notebook_that_loses_its_figures(tmp_path, monkeypatch):
     """Kernels on Agg (what MPLBACKEND=Agg did before KERNEL_ENV): every cell runs,
     no figure is shown, and the run must not call that ok."""

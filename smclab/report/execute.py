@@ -29,6 +29,7 @@ def run_notebook(
     *,
     progress: bool = True,
     timeout: float | None = None,
+    figures: bool = True,
 ) -> NotebookResult:
     """Execute one notebook with papermill and publish it in `out_dir`.
 
@@ -47,12 +48,16 @@ def run_notebook(
         Show papermill's per-cell progress bar (on a terminal only).
     timeout : float, optional
         Per-cell time limit in seconds; none by default.
+    figures : bool, default True
+        False: figures are shown as text and never drawn
+        (:func:`~smclab.report.kernels.text_figures_env`), and no figure is
+        counted missing; for runs whose results are read, not their figures.
 
     Returns
     -------
     NotebookResult
         ``status="failed"`` with the exception when the notebook raised, or
-        with ``FiguresMissing`` when a cell showed fewer figures (image/png
+        with ``FiguresMissing`` (`figures` true) when a cell showed fewer figures (image/png
         outputs) than the committed notebook does; the executed copy is
         still written (the site shows it, marked failed).
 
@@ -79,7 +84,9 @@ def run_notebook(
     aside = set_aside(json_path) if manage_json else None
     published = False
     try:
-        published = _run_and_publish(path, source, out_dir, values, result, progress, timeout)
+        published = _run_and_publish(
+            path, source, out_dir, values, result, progress, timeout, figures
+        )
     finally:
         if manage_json and not published:  # the previous report stays, and so does its JSON
             json_path.unlink(missing_ok=True)
@@ -110,18 +117,20 @@ class _NothingToPublish(Exception):
     """papermill failed before writing the executed notebook: the previous report stays."""
 
 
-def _run_and_publish(path, source, out_dir, values, result, progress, timeout) -> bool:
+def _run_and_publish(path, source, out_dir, values, result, progress, timeout, figures) -> bool:
     """Execute `path` and put its executed copy in `out_dir`; False if papermill wrote nothing."""
     import nbformat
 
     name = path.stem
     try:
         with atomic_path(out_dir / f"{name}.ipynb") as nb_tmp:
-            _execute(path, nb_tmp, values, result, progress, timeout)
+            _execute(path, nb_tmp, values, result, progress, timeout, figures)
             if not nb_tmp.exists():
                 raise _NothingToPublish
-            if result.status == "ok" and (
-                lost := missing_figures(source, nbformat.read(nb_tmp, as_version=4))
+            if (
+                figures
+                and result.status == "ok"
+                and (lost := missing_figures(source, nbformat.read(nb_tmp, as_version=4)))
             ):
                 result.status, (result.error_cell, result.error) = "failed", lost
     except _NothingToPublish:
@@ -131,7 +140,13 @@ def _run_and_publish(path, source, out_dir, values, result, progress, timeout) -
 
 
 def _execute(
-    path: Path, nb_tmp: Path, values: Mapping[str, Any], result: NotebookResult, progress, timeout
+    path: Path,
+    nb_tmp: Path,
+    values: Mapping[str, Any],
+    result: NotebookResult,
+    progress,
+    timeout,
+    figures=True,
 ) -> None:
     """Run `path` with papermill into `nb_tmp`, recording a failure and the run time in `result`."""
     import papermill
@@ -148,7 +163,7 @@ def _execute(
             if progress
             else False,
             execution_timeout=timeout,
-            kernel_manager_class=kernel_manager_class(),
+            kernel_manager_class=kernel_manager_class(figures),
         )
     except PapermillExecutionError as exc:
         result.status, result.error = "failed", f"{exc.ename}: {exc.evalue}"

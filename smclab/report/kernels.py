@@ -2,12 +2,17 @@
 
 ``smclab report`` (through papermill), ``smclab refresh`` (through nbclient)
 and nbval (through the pytest plugin :mod:`smclab._nbval_setup`) all give
-their kernels :data:`KERNEL_ENV`.
+their kernels :data:`KERNEL_ENV`. Kernels whose figures nobody looks at (nbval's, and
+the tests' short report runs) also get :func:`text_figures_env`.
 """
 
 from __future__ import annotations
 
+import atexit
 import functools
+import shutil
+import tempfile
+from pathlib import Path
 
 #: Set in the environment of every kernel the suite starts: ``smclab report``,
 #: ``smclab refresh`` and nbval (the pytest plugin smclab/_nbval_setup.py). With ``MPLBACKEND=Agg``
@@ -17,8 +22,40 @@ import functools
 KERNEL_ENV = {"MPLBACKEND": "module://matplotlib_inline.backend_inline"}
 
 
+#: An IPython kernel configuration under which a shown figure is displayed by its text
+#: alone (``<Figure size 640x480 with 1 Axes>``, as beside its PNG) and never drawn; no
+#: history database, which kernels running side by side would share.
+_TEXT_FIGURES_CONFIG = """\
+c.InlineBackend.figure_formats = set()
+c.HistoryManager.enabled = False
+"""
+
+
 @functools.cache
-def kernel_manager_class():
+def text_figures_env() -> dict[str, str]:
+    """Environment for kernels whose figures are shown as text and not drawn.
+
+    nbval compares a figure's output by its text only (its PNG is among the keys it
+    skips), and the tests of a notebook's results read its JSON: for them, drawing and
+    encoding every figure is most of a plotting cell's time. ``smclab report`` and
+    ``smclab refresh`` draw every figure (the book shows them, and a report run fails
+    a notebook that loses one).
+
+    Returns
+    -------
+    dict of str -> str
+        ``IPYTHONDIR``: a folder, made once per process, whose kernel configuration
+        gives ``InlineBackend.figure_formats`` no format.
+    """
+    folder = Path(tempfile.mkdtemp(prefix="smclab-ipython-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    (folder / "profile_default").mkdir()
+    (folder / "profile_default" / "ipython_kernel_config.py").write_text(_TEXT_FIGURES_CONFIG)
+    return {"IPYTHONDIR": str(folder)}
+
+
+@functools.cache
+def kernel_manager_class(figures: bool = True):
     """A jupyter_client kernel manager for the suite's kernels.
 
     It starts ``python3`` with ``sys.executable``: a ``python3`` kernelspec
@@ -26,6 +63,12 @@ def kernel_manager_class():
     point at another interpreter, where smclab or the pinned versions are
     missing; nbval's ``--nbval-current-env`` does the same for the tests. And
     every kernel it starts has :data:`KERNEL_ENV` in its environment.
+
+    Parameters
+    ----------
+    figures : bool, default True
+        False: the kernels also get :func:`text_figures_env` (figures shown as text,
+        never drawn).
     """
     import zmq
     from ipykernel.kernelspec import RESOURCES, get_kernel_dict
@@ -40,7 +83,7 @@ def kernel_manager_class():
             else:
                 spec = super().get_kernel_spec(kernel_name)
             # jupyter_client lays a kernelspec's env over os.environ when it launches
-            spec.env = {**spec.env, **KERNEL_ENV}
+            spec.env = {**spec.env, **KERNEL_ENV, **({} if figures else text_figures_env())}
             return spec
 
     class CurrentEnvKernelManager(AsyncKernelManager):
