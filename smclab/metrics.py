@@ -445,16 +445,13 @@ def tracking_metrics(result, target=None, window=None):
     Returns
     -------
     dict
-        settling_time, rise_time, overshoot_pct, steady_state_error, iae,
-        energy, chattering_index, sigma_accuracy (``overshoot_pct`` is the registry's
-        ``overshoot`` and ``sigma_accuracy`` its ``max_abs_sigma``: see
-        :data:`RETURNED_AS`).
+        The registry's names: settling_time, rise_time, overshoot, steady_state_error,
+        iae, energy, chattering_index, max_abs_sigma.
     """
     result.single("tracking_metrics")
     if not result.status.ok:
         raise ValueError(f"tracking_metrics: the run was stopped ({result.status})")
-    values = measure(result, METRICS.applying("run"), target=target, window=window)
-    return {RETURNED_AS.get(name, name): value for name, value in values.items()}
+    return measure(result, METRICS.applying("run"), target=target, window=window)
 
 
 def piecewise_metrics(result, times, levels, band=0.02, window=2.0):
@@ -476,8 +473,8 @@ def piecewise_metrics(result, times, levels, band=0.02, window=2.0):
     -------
     list of dict
         One per step that lies inside the response: ``from``, ``to``,
-        ``settling_time`` (from the step's start), ``overshoot_pct``,
-        ``steady_state_error``.
+        ``settling_time`` (from the step's start), ``overshoot`` (%),
+        ``steady_state_error``: the registry's names.
     """
     result.single("piecewise_metrics")
     if not result.status.ok:
@@ -495,7 +492,7 @@ def piecewise_metrics(result, times, levels, band=0.02, window=2.0):
                 "from": y0,
                 "to": float(level),
                 "settling_time": float(settling_time(t, y, level, band=band, y0=y0)),
-                RETURNED_AS["overshoot"]: float(overshoot(t, y, level, y0=y0)),
+                "overshoot": float(overshoot(t, y, level, y0=y0)),
                 "steady_state_error": float(steady_state_error(t, y, level, window=window)),
             }
         )
@@ -725,11 +722,6 @@ METRICS = Registry(
            lambda r: sigma_accuracy(r.ts, r.sigmas, r.window), {_RUN, _BATCH, _SWEEP}),
 )
 # fmt: on
-
-#: The keys :func:`tracking_metrics` and :func:`piecewise_metrics` return for the metrics
-#: whose registry name differs: the names notebooks 04 and 06 read, kept until they read
-#: the registry's.
-RETURNED_AS = {"overshoot": "overshoot_pct", "max_abs_sigma": "sigma_accuracy"}
 
 
 def measure(source, names, target=None, window=None):

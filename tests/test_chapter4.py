@@ -252,7 +252,7 @@ def test_a_clipped_switching_band_reads_above_the_limit_about_its_moving_average
 # -- the notebook's JSON results --------------------------------------------------------
 QUICK = {"poles": [-2.0, -2.5, -3.0, -3.5], "t_reach": 1.0, "t_square": 4.0, "t_sine": 4.0,
          "t_twin": 4.0, "t_case1": 2.0, "mass_factors": [1.0], "animation_frames": 3}
-METRIC_KEYS = {"settling_time", "overshoot_pct", "steady_state_error", "energy", "chattering_index"}
+METRIC_KEYS = {"settling_time", "overshoot", "steady_state_error", "energy", "chattering_index"}
 GAIN_SETS = {"Table 4.2 printed", "Table 4.2 reversed", "Table 4.3 printed", "Table 4.3 reversed",
              "Table 4.4 printed", "Table 4.4 reversed", "pole-placed"}
 

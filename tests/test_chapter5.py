@@ -455,7 +455,7 @@ def quick_results(quick_run):
     return quick_run(NB, QUICK)
 
 
-METRICS = {"settling_time", "overshoot_pct", "steady_state_error", "final_error", "chattering_amplitude",
+METRICS = {"settling_time", "overshoot", "steady_state_error", "final_error", "chattering_amplitude",
            "chattering_frequency", "chattering_index", "beta_chattering", "sigma_0", "sigma_norm", "u_max_abs",
            "u_rms", "u_rms_steady", "J"}
 ATTRIBUTES = {"tracking", "settling time", "overshoot", "chattering", "sliding surface convergence",

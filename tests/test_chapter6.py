@@ -54,7 +54,7 @@ def test_ssta_with_mu_2_is_the_table_5_1_sta_on_the_ball_and_beam():
     assert ma["settling_time"] < 3.0 and abs(ma["settling_time"] - mb["settling_time"]) <= 2 * TS
     for name in ("energy", "iae", "chattering_index"):
         assert mb[name] == pytest.approx(ma[name], rel=1e-3), name
-    for name in ("steady_state_error", "sigma_accuracy"):   # at the O(Ts^2) floor: absolute
+    for name in ("steady_state_error", "max_abs_sigma"):   # at the O(Ts^2) floor: absolute
         assert mb[name] == pytest.approx(ma[name], abs=1e-6), name
 
 
@@ -407,7 +407,7 @@ def test_results_hold_every_section_with_its_baseline(quick_results):
 def test_results_show_the_anti_windup_keeping_sigma_at_zero(quick_results):
     runs = quick_results["bounded_inputs"]["runs"]
     plain, aw = runs["ISMC, |u| <= 10"], runs["ISMC anti-windup, |u| <= 10"]
-    assert aw["max_abs_sigma"] < 1e-2 < plain["max_abs_sigma"]
+    assert aw["sigma_max"] < 1e-2 < plain["sigma_max"]
     assert aw["max_abs_z"] < plain["max_abs_z"]
 
 

@@ -71,8 +71,8 @@ def test_tracking_metrics_of_a_simulation():
     law = smclab.PolePlacement.from_poles([-2, -2.5, -3, -3.5], reference=0.22)
     res = smclab.simulate(smclab.BallBeam(), law, [0.4, 0, 0, 0], 10.0)
     m = metrics.tracking_metrics(res)
-    assert set(m) == {"settling_time", "rise_time", "overshoot_pct", "steady_state_error",
-                      "iae", "energy", "chattering_index", "sigma_accuracy"}
+    assert set(m) == {"settling_time", "rise_time", "overshoot", "steady_state_error",
+                      "iae", "energy", "chattering_index", "max_abs_sigma"}
     assert 0 < m["rise_time"] < m["settling_time"] < 10
     assert m["steady_state_error"] < 1e-4
 
@@ -173,11 +173,11 @@ def test_tracking_metrics_is_the_registry_table_of_one_run():
     res = smclab.simulate(smclab.BallBeam(), law, [0.4, 0, 0, 0], 6.0)
     table = metrics.tracking_metrics(res, window=1.0)
     values = metrics.measure(res, metrics.METRICS.applying("run"), window=1.0)
-    assert table == {metrics.RETURNED_AS.get(k, k): v for k, v in values.items()}
+    assert table == values                  # the registry's names, nothing renamed
     # the functions of arrays, called as a user would
     t, y, u = res.t, res.y, res.u
-    assert table["overshoot_pct"] == metrics.overshoot(t, y, 0.22)
-    assert table["sigma_accuracy"] == metrics.sigma_accuracy(t, res.sigma, window=1.0)
+    assert table["overshoot"] == metrics.overshoot(t, y, 0.22)
+    assert table["max_abs_sigma"] == metrics.sigma_accuracy(t, res.sigma, window=1.0)
     assert table["chattering_index"] == metrics.chattering_index(t, u, window=1.0)
 
 

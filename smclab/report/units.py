@@ -10,8 +10,8 @@ last part alone is ambiguous. A key that means different things in different
 notebooks (``K``, ``eps``, ``error``) is left out: the notebook must say.
 
 Each value is ``(unit, meaning)``; ``""`` for a pure number. The metrics are the
-registry's (:data:`smclab.metrics.METRICS`), under their names and the keys
-:func:`smclab.metrics.tracking_metrics` returns: their units are written in the signals'
+registry's (:data:`smclab.metrics.METRICS`), under their names (the keys
+:func:`smclab.metrics.tracking_metrics` returns): their units are written in the signals'
 units, ``[y]`` for the output's, ``[u]`` the input's, ``[sigma]`` the sliding variable's
 (``[u]^2 s`` for the control energy).
 """
@@ -19,14 +19,12 @@ units, ``[y]`` for the output's, ``[u]`` the input's, ``[sigma]`` the sliding va
 from __future__ import annotations
 
 from ..metric_registry import GENERIC
-from ..metrics import METRICS, RETURNED_AS
+from ..metrics import METRICS
 
 
 def _metrics() -> dict[str, tuple[str, str]]:
-    """``(unit, meaning)`` of each metric of the registry, by name and by returned key."""
-    out = {name: (m.units_for(GENERIC), m.description) for name, m in METRICS.items()}
-    out.update({key: out[name] for name, key in RETURNED_AS.items()})
-    return out
+    """``(unit, meaning)`` of each metric of the registry, by name."""
+    return {name: (m.units_for(GENERIC), m.description) for name, m in METRICS.items()}
 
 
 UNITS: dict[str, tuple[str, str]] = {
