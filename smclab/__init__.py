@@ -55,7 +55,7 @@ _SUBMODULES = (
     "simulation",
     "simulator",
     "stable",
-    "sweep",
+    "sweeps",
     "validation",
 )
 
@@ -159,4 +159,7 @@ if TYPE_CHECKING:  # the public names (see the module's docstring), re-exported 
     )
     from .simulator import (
         simulate as simulate,
+    )
+    from .sweeps import (
+        sweep as sweep,
     )

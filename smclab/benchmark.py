@@ -433,7 +433,7 @@ def _arguments(argv):
     parser.add_argument(
         "--skip-sweep",
         action="store_true",
-        help="skip the sweep on Dask (smclab.sweep.benchmark, 10 000 runs)",
+        help="skip the sweep on Dask (smclab.sweeps.benchmark, 10 000 runs)",
     )
     parser.add_argument("--import-only", action="store_true", help="time the imports only")
     return parser.parse_args(argv)
@@ -468,7 +468,7 @@ def main(argv=None):
         return
     _simulation_benchmark(args)
     if not args.skip_sweep:
-        from .sweep import benchmark as sweep_benchmark
+        from .sweeps import benchmark as sweep_benchmark
 
         print()
         sweep_benchmark.main()

@@ -278,7 +278,7 @@ def perturbation_sweep(plant, law, levels, *, n_draws, seed, parameters=("m", "J
         argument this function sets.
     """
     from .disturbances import Sinusoid
-    from .sweep import sweep
+    from .sweeps import sweep
 
     levels = validation.array("perturbation_sweep", "levels", levels, rule="finite")
     if levels.ndim != 1 or np.any(levels <= 1) or np.any(np.diff(levels) <= 0):
@@ -348,7 +348,7 @@ def level_counts(
         If `kwargs` hold a ``grid`` (one point and one condition per call), or as
         :func:`perturbation_sweep`.
     """
-    from .sweep import sweep
+    from .sweeps import sweep
 
     if "grid" in kwargs:
         raise ValueError("level_counts: no grid; one point, one condition per call")

@@ -35,7 +35,7 @@ The pieces, each usable alone:
   factors within ``[1/level, level]``;
 * :func:`run_batch` - one law on a batch of runs, judged: a :func:`smclab.sweep` whose
   draws are the batch's runs (given values of the initial states, the parameters, the
-  disturbance; the noise per block, :class:`smclab.sweep.Noise`), measured with the
+  disturbance; the noise per block, :class:`smclab.sweeps.Noise`), measured with the
   specification's metrics: what the margin's levels each need;
 * :func:`run_with_pulse` - the same with an extra matched disturbance during the first
   seconds only (a disturbance in the reaching phase): one run each, its disturbance a
@@ -43,7 +43,7 @@ The pieces, each usable alone:
 
 A sweep takes the same inputs: perturbation levels as a grid axis over ``("factor",
 nominal)`` draws, given draws (``("values", ...)``), a :class:`~smclab.disturbances.Pulse`
-as its disturbance, the noise per block (:class:`smclab.sweep.Noise`), and a
+as its disturbance, the noise per block (:class:`smclab.sweeps.Noise`), and a
 specification's measures as its metrics (see ``docs/sweeps.md``).
 
 Example: the fraction of 20 runs of FOSMC whose ball mass is off by up to x/÷ 3 that
@@ -1088,7 +1088,7 @@ def _given_draws(plant, x0, params, disturbance):
     """The runs of a batch as a sweep's given draws: ``(draws, x0, plant, disturbance)``, the
     per-run values as ``("values", ...)`` of their knobs, the rest as the sweep's own."""
     from .disturbances import Pulse, Sinusoid
-    from .sweep.chunk import with_params
+    from .sweeps.chunk import with_params
 
     draws = {}
     for i, name in enumerate(plant.state_names):
@@ -1167,7 +1167,7 @@ def run_batch(
     noise : (std, index), optional
         Gaussian measurement noise (:class:`smclab.sensors.GaussianNoise`): the runs are
         then simulated block by block (``draws.blocks()``), each block with its own seed
-        (``draws.noise_seed``, given to the sweep as :class:`smclab.sweep.Noise`); it is
+        (``draws.noise_seed``, given to the sweep as :class:`smclab.sweeps.Noise`); it is
         added before `sensor`.
     draws : Draws, optional
         Needed with `noise`.
@@ -1188,7 +1188,7 @@ def run_batch(
         If `target` is not the law's reference, or `noise` comes without the Draws of
         these runs.
     """
-    from .sweep import Noise, sweep
+    from .sweeps import Noise, sweep
 
     x0 = np.asarray(x0, dtype=float)
     n = x0.shape[1]

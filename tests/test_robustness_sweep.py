@@ -168,7 +168,7 @@ def test_a_specification_names_what_it_needs():
 
 def test_noise_per_block_in_a_sweep_is_run_batchs_noise():
     """run_batch seeds noise block b from Draws' noise stream; a sweep given the same stream
-    (smclab.sweep.Noise) and the same runs as given draws (x0.r, m) gets the same numbers."""
+    (smclab.sweeps.Noise) and the same runs as given draws (x0.r, m) gets the same numbers."""
     law = table_5_1("simulation")["STA"].make_law(reference=0.22)
     spec = rb.Specification.tracking(band=3.6e-3, deadline=2.0, window=0.5, max_error=1e-3)
     draws = rb.Draws(seed=3, n_runs=20, n_plant=1, n_scenario=1, block=10)
@@ -178,7 +178,7 @@ def test_noise_per_block_in_a_sweep_is_run_batchs_noise():
     std, index = np.array([5e-4, 2e-4]), [0, 2]
     batch = rb.run_batch(PLANT, law, spec, 0.22, x0, params=params, disturbance=DELTA,
                          noise=(std, index), draws=draws, Ts=1e-3, backend="numpy")
-    noise = smclab.sweep.Noise(
+    noise = smclab.sweeps.Noise(
         tuple(std), tuple(index), seed=3, block=10, stream=draws.child("noise").spawn_key
     )
     ds = smclab.sweep(

@@ -223,13 +223,13 @@ def test_a_store_written_with_other_metrics_is_refused_naming_them(tmp_path, mon
         _with_metric(m, without=("chattering_amplitude",))
         small(scheduler="synchronous", store=path)
     assert "chattering_amplitude" not in zarr.open_group(str(path), mode="r")
-    with pytest.raises(smclab.sweep.StoreMismatch,
+    with pytest.raises(smclab.sweeps.StoreMismatch,
                        match=r"metrics\['chattering_amplitude'\]: store has '\(absent\)'"):
         small(scheduler="synchronous", store=path)
     path = tmp_path / "more.zarr"
     small(scheduler="synchronous", store=path)
     _with_metric(monkeypatch, extra=(FINAL_ERROR,))
-    with pytest.raises(smclab.sweep.StoreMismatch, match=r"metrics\['final_error'\]"):
+    with pytest.raises(smclab.sweeps.StoreMismatch, match=r"metrics\['final_error'\]"):
         small(scheduler="synchronous", store=path)
 
 
@@ -241,7 +241,7 @@ def test_a_new_sweep_metric_is_one_registry_entry(tmp_path, monkeypatch, referen
     assert ds.final_error.attrs["units"] == "m" and ds.final_error.dims == reference.energy.dims
     assert ds.drop_vars("final_error").drop_attrs().identical(reference.drop_attrs())
     for K, c3, draw in [(20.0, 20.0, 0), (50.0, 24.0, 2)]:
-        [res] = smclab.sweep.trajectories(smclab.BallBeam(), fosmc(),
+        [res] = smclab.sweeps.trajectories(smclab.BallBeam(), fosmc(),
                                           [{"K": K, "c3": c3, "draw": draw}], **SMALL)
         assert float(ds.final_error.sel(K=K, c3=c3, draw=draw)) == pytest.approx(
             abs(res.y[-1] - 0.22), rel=1e-12)
@@ -293,7 +293,7 @@ def test_a_sweep_killed_mid_way_resumes_without_recomputing(tmp_path, monkeypatc
     finished = {p.name: p.stat().st_mtime_ns for p in (store / "energy" / "c").iterdir()
                 if done[int(p.name)]}
 
-    import smclab.sweep.engine as engine
+    import smclab.sweeps.engine as engine
     computed = []
     real = engine.run_chunk
 
@@ -323,7 +323,7 @@ def _listening(pids):
 @pytest.mark.parametrize("dashboard", [False, True])
 def test_the_embedded_cluster_listens_on_loopback_only(dashboard):
     import psutil
-    from smclab.sweep import local_cluster
+    from smclab.sweeps import local_cluster
     with local_cluster(2, dashboard=dashboard) as cluster:
         me = psutil.Process()
         pids = {me.pid, *(p.pid for p in me.children(recursive=True))}
@@ -353,20 +353,21 @@ def test_the_default_sweep_closes_its_cluster_also_when_it_fails():
     assert not {p.pid for p in me.children(recursive=True) if p.is_running()} - before
 
 
-def test_smclab_sweep_is_callable_whatever_was_imported(reference):
-    import smclab.sweep.spec  # noqa: F401  (binds smclab.sweep to the package)
-    assert callable(smclab.sweep)
+def test_smclab_sweep_is_the_function_whatever_was_imported(reference):
+    import smclab.sweeps.spec  # noqa: F401  (binds smclab.sweeps, the package, not smclab.sweep)
+    from smclab.sweeps import engine
+    assert smclab.sweep is engine.sweep and smclab.sweeps.sweep is engine.sweep
     assert small(scheduler="synchronous").identical(reference)
 
 
 def test_trajectories_of_selected_points_are_the_runs_measured(reference):
     args = dict(grid={"K": [20.0, 50.0], "c3": [20.0, 24.0]},
                 draws={"m": ("uniform", 0.03, 0.05)}, n_draws=3, seed=7, x0=X0, t_final=1.0)
-    [res] = smclab.sweep.trajectories(smclab.BallBeam(), fosmc(),
+    [res] = smclab.sweeps.trajectories(smclab.BallBeam(), fosmc(),
                                       [{"K": 50.0, "c3": 20.0, "draw": 2}], **args)
     assert res.status.ok and res.n_runs is None
     np.testing.assert_allclose(float(reference.sel(K=50.0, c3=20.0, draw=2).energy),
                                metrics.energy(res.t, res.u), rtol=1e-12)
     assert np.ravel(res.plant.params.m).tolist() == [float(reference.m[2])]
     with pytest.raises(ValueError, match="not a value"):
-        smclab.sweep.trajectories(smclab.BallBeam(), fosmc(), [{"K": 30.0, "c3": 20.0}], **args)
+        smclab.sweeps.trajectories(smclab.BallBeam(), fosmc(), [{"K": 30.0, "c3": 20.0}], **args)

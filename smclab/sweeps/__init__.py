@@ -8,40 +8,21 @@ interrupted sweep resumes where it stopped. See ``docs/sweeps.md``.
 
 The rooms:
 
-* :mod:`~smclab.sweep.spec` - the arguments checked into a
-  :class:`~smclab.sweep.spec.SweepSpec`, the names that can be swept, the
+* :mod:`~smclab.sweeps.spec` - the arguments checked into a
+  :class:`~smclab.sweeps.spec.SweepSpec`, the names that can be swept, the
   seeded draws and the order in which the runs are computed;
-* :mod:`~smclab.sweep.chunk` - one chunk: batched simulate calls reduced to metrics;
-* :mod:`~smclab.sweep.store` - the zarr store, chunk by chunk;
-* :mod:`~smclab.sweep.engine` - :func:`sweep`: Dask, the progress bar, the Dataset;
-* :mod:`~smclab.sweep.benchmark` - ``python -m smclab.sweep.benchmark``.
+* :mod:`~smclab.sweeps.chunk` - one chunk: batched simulate calls reduced to metrics;
+* :mod:`~smclab.sweeps.store` - the zarr store, chunk by chunk;
+* :mod:`~smclab.sweeps.engine` - :func:`sweep`: Dask, the progress bar, the Dataset;
+* :mod:`~smclab.sweeps.benchmark` - ``python -m smclab.sweeps.benchmark``.
 
-``smclab.sweep`` is this package, and the package is callable:
-``smclab.sweep(...)`` is :func:`smclab.sweep.sweep(...) <sweep>`, the call the docs
-and notebook 07 make, while ``smclab.sweep.local_cluster`` and
-``smclab.sweep.spec`` are its parts. Python has no callable modules, and a function
-and a subpackage of one name cannot both be ``smclab``'s attribute (importing
-``smclab.sweep.spec`` binds the package), so the package's class is a subclass of
-:class:`types.ModuleType` with ``__call__``, as Python's data model allows a module's
-class to be. The plain way, a function ``smclab.sweep`` beside a package of another
-name (as ``smclab.simulate`` stands beside ``smclab.simulation``), renames this package.
+:func:`smclab.sweep` is :func:`~smclab.sweeps.engine.sweep` (as :func:`smclab.simulate`
+stands beside :mod:`smclab.simulation`): the function the docs and notebook 07 call, while
+this package holds its parts (``smclab.sweeps.local_cluster``, ``smclab.sweeps.spec``, ...).
 """
-
-import sys
-import types
 
 from .engine import local_cluster, sweep, trajectories
 from .spec import Noise
 from .store import StoreMismatch
 
 __all__ = ["sweep", "trajectories", "local_cluster", "Noise", "StoreMismatch"]
-
-
-class _CallableModule(types.ModuleType):
-    """``smclab.sweep(...)`` calls :func:`sweep` even where the name is this package."""
-
-    def __call__(self, *args, **kwargs):
-        return sweep(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule

@@ -1,4 +1,4 @@
-"""What a sweep costs: ``python -m smclab.sweep.benchmark``.
+"""What a sweep costs: ``python -m smclab.sweeps.benchmark``.
 
 A sweep of 10 000 runs (FOSMC on the ball and beam, 100 switching gains x 100
 drawn ball masses, 5 s runs: a short horizon, so that the benchmark takes about a

@@ -1,8 +1,8 @@
 """Dask runs the chunks: an embedded local cluster by default, any cluster if given.
 
-:func:`sweep` checks its arguments into a :class:`~smclab.sweep.spec.SweepSpec`,
+:func:`sweep` checks its arguments into a :class:`~smclab.sweeps.spec.SweepSpec`,
 opens the store (if any) to see which chunks are done, hands the missing ones
-to Dask as tasks (each one :func:`~smclab.sweep.chunk.run_chunk`), writes each
+to Dask as tasks (each one :func:`~smclab.sweeps.chunk.run_chunk`), writes each
 result to the store as it arrives, and returns the whole sweep as an
 :class:`xarray.Dataset`.
 """
@@ -137,7 +137,7 @@ def sweep(
         refuses (not Hurwitz, ``p >= q``, ...) is recorded with status
         ``"invalid"`` and the constructor's message as its reason.
     grid : dict of str -> sequence of float, optional
-        The grid's axes, by name (see :mod:`smclab.sweep.spec` for every name:
+        The grid's axes, by name (see :mod:`smclab.sweeps.spec` for every name:
         law gains, plant parameters, ``x0.<state>``, ``Ts``, ``u_max``,
         ``disturbance``, ``disturbance.amplitude`` ..., ``sensor.resolution`` ...).
         An unknown name is a ValueError listing the valid ones.
@@ -161,9 +161,9 @@ def sweep(
         A sensor of :mod:`smclab.sensors` for every run, or the keyword
         arguments of :func:`smclab.sensors.rig_sensor` (without ``Ts``, which
         the sweep passes) so that its steps can be swept. Without noise: see `noise`.
-    noise : smclab.sweep.Noise, optional
+    noise : smclab.sweeps.Noise, optional
         Gaussian measurement noise added before `sensor`, seeded per block of draws
-        (:class:`~smclab.sweep.spec.Noise`): each block is a simulate call of its own,
+        (:class:`~smclab.sweeps.spec.Noise`): each block is a simulate call of its own,
         and the chunks hold whole blocks.
     controller_model : Model or "plant", optional
         The model the controller uses. Default: the nominal `plant` (a
@@ -195,7 +195,7 @@ def sweep(
         A zarr folder. Each finished chunk is written to it at once; called
         again with the same arguments, the sweep computes only the chunks that
         are not there and returns the same Dataset. A store of another sweep is
-        refused (:class:`~smclab.sweep.store.StoreMismatch`) naming what differs.
+        refused (:class:`~smclab.sweeps.store.StoreMismatch`) naming what differs.
     client : distributed.Client or str, optional
         Run on this Dask cluster (or the scheduler at this address, e.g.
         ``"tcp://10.0.0.5:8786"``); the sweep is unchanged. Default: an
@@ -291,7 +291,7 @@ ENGINE_ARGUMENTS = ("store", "client", "scheduler", "n_workers", "progress", "da
 
 
 def spec_arguments(**kwargs):
-    """A :func:`sweep` call's arguments for :func:`~smclab.sweep.spec.make_spec`.
+    """A :func:`sweep` call's arguments for :func:`~smclab.sweeps.spec.make_spec`.
 
     Parameters
     ----------

@@ -448,7 +448,7 @@ def _knob(name, plant, law, disturbance, sensor, noise):
         return Knob(name, prefix, rest)
     if name == "noise.scale":
         if noise is None:
-            raise ValueError("sweep: 'noise.scale' needs noise= a smclab.sweep.Noise")
+            raise ValueError("sweep: 'noise.scale' needs noise= a smclab.sweeps.Noise")
         return Knob(name, "noise", "scale")
     if name == "level":
         return Knob(name, "level", "level")
@@ -632,7 +632,7 @@ def _check_sensor(sensor):
             "sweep: sensor = "
             f"{sensor!r} adds GaussianNoise, which draws its noise for a whole batch by each "
             "run's position in it, so a sweep's results would depend on its chunk size and "
-            "worker count; give the noise as noise=smclab.sweep.Noise(...), seeded per "
+            "worker count; give the noise as noise=smclab.sweeps.Noise(...), seeded per "
             "block of draws, and the sensor without it"
         )
 
@@ -783,7 +783,7 @@ def make_spec(
     _check_plant_and_law(plant, law)
     _check_sensor(sensor)
     if noise is not None and not isinstance(noise, Noise):
-        raise TypeError(f"sweep: noise must be a smclab.sweep.Noise, got {type(noise).__name__}")
+        raise TypeError(f"sweep: noise must be a smclab.sweeps.Noise, got {type(noise).__name__}")
     grid = dict(grid or {})
     draws = dict(draws or {})
     both = sorted(set(grid) & set(draws))

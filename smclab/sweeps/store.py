@@ -1,7 +1,7 @@
 """A sweep's results on disk, chunk by chunk (zarr), so that nothing finished is lost.
 
 The store holds one 1-D array per result over the runs in their computed
-order (see :class:`~smclab.sweep.spec.Layout`), cut into zarr chunks of the
+order (see :class:`~smclab.sweeps.spec.Layout`), cut into zarr chunks of the
 sweep's ``chunk_size`` runs, so that each finished sweep chunk is one zarr
 chunk per array, written once. A ``done`` array (one byte per chunk, its own
 zarr chunk each) is set after a chunk's results are written: a chunk whose
@@ -96,7 +96,7 @@ class SweepStore:
             return out
 
     def write(self, i, result):
-        """Write chunk `i`'s results (:func:`~smclab.sweep.chunk.run_chunk`), then its marker."""
+        """Write chunk `i`'s results (:func:`~smclab.sweeps.chunk.run_chunk`), then its marker."""
         a, b = self.spec.chunk(i)
         for name, values in result.items():
             self.group[name][a:b] = values
