@@ -149,6 +149,9 @@ def _examples():
         printed.PrintedCascadeISMC(c=c, k0=k0, K=5, b_in_z=True),
         printed.PrintedFOSMC(c=(80, 48, 24), K=50),
         printed.PrintedSuperTwisting(c=(80, 48, 14), k=(37, 0, 2, 0)),
+        smclab.laws.ImplicitFOSMC(c=(80, 48, 24), K=50, reference=0.22, Ts=2e-3),
+        smclab.laws.ImplicitISMC(c=c, k0=k0, K=5, Ts=1e-3),
+        smclab.laws.ImplicitSuperTwisting(c=(80, 48, 14), k=(37, 0, 2, 0), omega0=0.3, Ts=1e-3),
     ]
 
 

@@ -15,6 +15,7 @@ from .classical import (
 )
 from .fosmc import FOSMC
 from .ftsmc import FTSMC
+from .implicit import ImplicitFOSMC, ImplicitISMC, ImplicitSuperTwisting
 from .ismc import ISMC
 from .linear import PolePlacement, chain_of_integrators, place_gains
 from .super_twisting import SmoothSuperTwisting, SuperTwisting
@@ -38,6 +39,9 @@ __all__ = [
     "AntiWindupISMC",
     "AdaptiveISMC",
     "TerminalISMC",
+    "ImplicitFOSMC",
+    "ImplicitISMC",
+    "ImplicitSuperTwisting",
     "StateLaw",
     "LQR",
     "CollocatedPFL",

@@ -43,6 +43,9 @@ surface (5.6)) in a file of its own under ``smclab/laws/``, named in
    :meth:`Law._initial_state`): it runs with the numpy backend only.
 6. :attr:`Controller.needs_extras`, if it needs pieces of the canonical form
    beyond ``xi``, ``phi`` and ``gamma``.
+7. :attr:`Controller.sample_period`, for a law written in discrete time for
+   one sample period (its kernel then takes it among its gains); the
+   simulator refuses any other period.
 
 ``tests/test_contracts.py`` writes one in a few lines and runs it on both
 backends and in a sweep.
@@ -179,6 +182,11 @@ class Controller:
     #: Names of the pieces of :attr:`CanonicalForm.extras` the law needs.
     needs_extras: tuple = ()
 
+    #: The sample period (s) a discrete-time law is written for (an implicit
+    #: discretisation's), or None for a law of continuous time sampled at any
+    #: period. :func:`smclab.simulate` refuses another period (:meth:`check_sample_period`).
+    sample_period = None
+
     def __init__(self, strict=True):
         self.strict = bool(strict)
         self.initial = {}  # internal states' starting values chosen by the user
@@ -194,6 +202,22 @@ class Controller:
     def check_model(self, normal_form):
         """Raise if the controller's canonical form is not one the law is written for."""
         raise NotImplementedError
+
+    def check_sample_period(self, Ts):
+        """Raise if the law is written for a sample period (:attr:`sample_period`) other than `Ts`.
+
+        Raises
+        ------
+        ValueError
+            Naming the law, both periods and the rule.
+        """
+        own = self.sample_period
+        if own is not None and abs(Ts - own) > 1e-12 * own:
+            raise ValueError(
+                f"{self.name} is written for the sample period Ts = {own:g} s, but the "
+                f"simulation samples at Ts = {Ts:g} s: a discrete-time law runs at its own "
+                "period (build the law with Ts equal to the simulation's)"
+            )
 
     def initial_state(self, t, form):
         """The internal states at the first sample (a dict, one entry per state name)."""

@@ -8,7 +8,7 @@ from .. import validation
 from .base import LawKernel, SurfaceLaw
 from .common import surface
 
-__all__ = ["FOSMC", "fosmc_control"]
+__all__ = ["FOSMC", "fosmc_control", "fosmc_switched"]
 
 
 def fosmc_control(c, K, e, r_n, phi, gamma):
@@ -30,8 +30,29 @@ def fosmc_control(c, K, e, r_n, phi, gamma):
         The input and the sliding variable, one per run.
     """
     sigma, known = surface(c, e)
-    u = (-known - phi + r_n - K * np.sign(sigma)) / gamma
-    return u, sigma
+    return fosmc_switched(known, r_n, phi, gamma, K * np.sign(sigma)), sigma
+
+
+def fosmc_switched(known, r_n, phi, gamma, switch):
+    """The input that gives ``sigma' = -switch + gamma Delta`` on the surface (5.6).
+
+    Parameters
+    ----------
+    known : float or ndarray
+        ``c_1 e_2 + ... + c_(n-1) e_n``, the known part of ``sigma'``
+        (:func:`~smclab.laws.common.surface`).
+    r_n, phi, gamma
+        As every kernel takes them (:class:`~smclab.laws.base.LawKernel`).
+    switch : float or ndarray
+        The switching term: ``K sign(sigma)`` for :class:`FOSMC`, its implicit
+        value for :class:`~smclab.laws.implicit.ImplicitFOSMC`.
+
+    Returns
+    -------
+    float or ndarray
+        The input, one per run.
+    """
+    return (-known - phi + r_n - switch) / gamma
 
 
 class FOSMC(SurfaceLaw):

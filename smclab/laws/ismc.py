@@ -9,7 +9,14 @@ from .base import Law, LawKernel
 from .common import surface
 from .linear import PolePlacement, place_gains
 
-__all__ = ["ISMC", "ISMCVariant", "ismc_control", "ismc_with_nominal", "ismc_initial"]
+__all__ = [
+    "ISMC",
+    "ISMCVariant",
+    "ismc_control",
+    "ismc_with_nominal",
+    "ismc_switched",
+    "ismc_initial",
+]
 
 
 def ismc_control(c, k0, K, z, e, r_n, phi, gamma):
@@ -68,7 +75,30 @@ def ismc_with_nominal(c, K, z, e, rho0, r_n, phi, gamma):
     """
     sigma0, known = surface(c, e)
     sigma = sigma0 + z
-    u = rho0 + (-phi - (gamma - 1) * rho0 + r_n - K * np.sign(sigma)) / gamma
+    return ismc_switched(sigma, known, rho0, r_n, phi, gamma, K * np.sign(sigma))
+
+
+def ismc_switched(sigma, known, rho0, r_n, phi, gamma, switch):
+    """``(u, sigma, z')`` of (4.31)-(4.34) for a given switching term.
+
+    Parameters
+    ----------
+    sigma : float or ndarray
+        The sliding variable ``sigma_0 + z``, one per run.
+    known : float or ndarray
+        ``c_1 e_2 + ... + c_(n-1) e_n`` (:func:`~smclab.laws.common.surface`).
+    rho0, r_n, phi, gamma
+        As for :func:`ismc_with_nominal`.
+    switch : float or ndarray
+        ``K sign(sigma)`` for :class:`ISMC`, its implicit value for
+        :class:`~smclab.laws.implicit.ImplicitISMC`: ``sigma' = -switch + gamma Delta``.
+
+    Returns
+    -------
+    u, sigma, z_rate : float or ndarray
+        The input, the sliding variable and ``z'``, one per run.
+    """
+    u = rho0 + (-phi - (gamma - 1) * rho0 + r_n - switch) / gamma
     return u, sigma, -(known + rho0)
 
 

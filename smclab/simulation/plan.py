@@ -151,6 +151,7 @@ def make_plan(
     """
     model = _models(plant, law, controller_model)
     Ts = validation.scalar(_OWNER, "Ts", Ts)
+    law.check_sample_period(Ts)
     n_steps = _samples(validation.scalar(_OWNER, "t_final", t_final), Ts)
     record_every = validation.count(_OWNER, "record_every", record_every)
     if n_steps % record_every:
