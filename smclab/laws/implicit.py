@@ -79,19 +79,15 @@ def implicit_ismc_control(c, k0, K, Ts, z, e, r_n, phi, gamma):
 
     Parameters
     ----------
-    c, k0 : ndarray
+    c, k0, K, z, e, r_n, phi, gamma
         As for :func:`~smclab.laws.ismc.ismc_control`.
-    K, Ts : float
-        Switching gain and sample period.
-    z : float or ndarray
-        The integral term of the manifold, one per run.
-    e, r_n, phi, gamma
-        As every kernel takes them (:class:`~smclab.laws.base.LawKernel`).
+    Ts : float
+        The sample period.
 
     Returns
     -------
     u, sigma, z_rate : float or ndarray
-        The input, the sliding variable and ``z'``, one per run.
+        As for :func:`~smclab.laws.ismc.ismc_control`.
     """
     sigma0, known = surface(c, e)
     sigma = sigma0 + z
@@ -149,21 +145,15 @@ def implicit_super_twisting_control(c, k, Ts, omega, e, r_n, phi, gamma):
 
     Parameters
     ----------
-    c : ndarray
-        Surface gains ``(c_1, ..., c_(n-1))``.
-    k : ndarray
-        ``(k_1, k_2, k_3, k_4)``.
+    c, k, omega, e, r_n, phi, gamma
+        As for :func:`~smclab.laws.super_twisting.super_twisting_control`.
     Ts : float
         The sample period.
-    omega : float or ndarray
-        The integral state, one per run.
-    e, r_n, phi, gamma
-        As every kernel takes them (:class:`~smclab.laws.base.LawKernel`).
 
     Returns
     -------
     u, sigma, omega_rate : float or ndarray
-        The input, the sliding variable and ``omega'``, one per run.
+        As for :func:`~smclab.laws.super_twisting.super_twisting_control`.
     """
     sigma, known = surface(c, e)
     y, s = implicit_super_twisting_step(k, Ts, sigma, omega)
