@@ -248,9 +248,11 @@ class ImplicitSuperTwisting(SuperTwisting):
 
     Notes
     -----
-    Every term is taken at the next sample, as in Brogliato, Polyakov and
-    Efimov (IEEE TAC 65, 2020) for the reduced form; the linear terms ``k2``,
-    ``k4`` of (5.20) enter the same way (our extension of their scheme).
+    The idea is Brogliato, Polyakov and Efimov's (IEEE TAC 65, 2020): the
+    backward Euler step of the sliding dynamics, one scalar root per sample.
+    The equations here are our backward Euler of (5.20), ``k2`` and ``k4``
+    included, checked by the tests (the inclusion's residual, a bracketed
+    root), not transcribed from the paper.
     """
 
     name = "implicit STA"
