@@ -1,8 +1,11 @@
 """Notebook 08 (digital sliding modes): the pieces it builds in its own cells, anchored outside it.
 
-The describing-function model's limit-cycle frequency against harmonic balance solved with scipy
-(a bracketed root of Im H(jw) = 0 on the same rational H, and of the exact-delay phase condition),
-python-control's Nyquist intersection against it, the servo-lag plant on both backends, and the
+The describing-function loop against python-control's own linearisation of the closed loop
+(servo, ball and beam and the law's equivalent part, written out here from (5.6)), its
+limit-cycle frequency against harmonic balance solved with scipy on that loop (a bracketed root
+of Im H(jw) = 0, and of the exact-delay phase condition), the implicit law's sampled loop against
+python-control's feedback, python-control's Nyquist intersection against the crossover, the
+servo-lag plant on both backends, and the
 one-sample-delay stage against the law evaluated on the previous sample's state. The notebook's
 functions and classes are taken from its cells (their definitions only), so the test checks the
 notebook's code, not a copy of it.
@@ -20,23 +23,28 @@ import pytest
 from scipy.optimize import brentq
 
 import smclab
+from smclab.data import scenario
 from smclab.disturbances import Sinusoid
 from smclab.gains import table_5_1
 from smclab.laws import ImplicitFOSMC
+from smclab.laws.common import surface
+from smclab.laws.fosmc import fosmc_switched
 from smclab.params import BallBeamParams
 from smclab.sensors import Sensor
 
 NB = Path(__file__).resolve().parents[1] / "notebooks" / "08_digital_sliding_modes.ipynb"
 TS = 1e-3
 K = table_5_1("simulation")["FOSMC"].law_arguments()["K"]
+R_D = scenario("set_point")["r_d"]
 
 
 def _definitions(*names):
     """The notebook's top-level functions and classes of these names, executed in a namespace."""
     nb = nbformat.read(NB, as_version=4)
     params = next(c for c in nb.cells if "parameters" in c.metadata.get("tags", []))
-    ns = {"ct": ct, "np": np, "smclab": smclab, "dataclass": dataclass, "BallBeamParams": BallBeamParams,
-          "Sensor": Sensor}
+    ns = {"ct": ct, "np": np, "smclab": smclab, "dataclass": dataclass,
+          "BallBeamParams": BallBeamParams, "Sensor": Sensor, "rows": table_5_1("simulation"), "r_d": R_D, "surface": surface,
+          "fosmc_switched": fosmc_switched}
     exec(compile(params.source, "parameters", "exec"), ns)
     found = set()
     for cell in nb.cells:
@@ -52,28 +60,76 @@ def _definitions(*names):
 
 @pytest.fixture(scope="module")
 def nb():
-    return _definitions("loop_model", "crossover", "ServoParams", "servo_params", "ServoBallBeam",
-                        "FourStates", "OneSampleDelay")
+    return _definitions("closed_loop", "loop_model", "crossover", "sampled_loop_pole", "ServoParams",
+                        "servo_params", "ServoBallBeam", "FourStates", "OneSampleDelay")
 
 
-@pytest.mark.parametrize("tau", [0.002, 0.01, 0.05])
-def test_the_predicted_frequency_is_harmonic_balance_solved_by_scipy(nb, tau):
+def _loop_by_python_control(tau):
+    """The relay's loop by python-control's linearisation: servo, ball and beam, FOSMC's equivalent part.
+
+    The law is (5.6) written out here,
+    ``rho = (-(c_1 e_2 + c_2 e_3 + c_3 e_4) - phi - w) / gamma`` with ``w = -relay``; the
+    equilibrium is the servo input that holds the ball at ``r_d`` (a bracketed root of the beam's
+    acceleration), not the notebook's.
+    """
+    defs = _definitions("ServoParams", "servo_params", "ServoBallBeam")
+    servo = defs["ServoBallBeam"](defs["servo_params"](tau))
+    p, form = servo.params, smclab.BallBeam().normal_form
+    c = np.asarray(table_5_1("simulation")["FOSMC"].law_arguments()["c"], dtype=float)
+    ref = np.array([R_D, 0.0, 0.0, 0.0])
+
+    def update(t, z, relay, params):
+        cf = form.evaluate(z[:4])
+        e = np.asarray(cf.xi, dtype=float) - ref
+        rho = (-(c @ e[1:]) - cf.phi + relay[0]) / cf.gamma
+        return np.array(servo.vector_field(tuple(z), rho, p, np), dtype=float)
+
+    def output(t, z, relay, params):
+        e = np.asarray(form.evaluate(z[:4]).xi, dtype=float) - ref
+        return np.array([c @ e[:3] + e[3]])
+
+    beam_acc = lambda rho: smclab.BallBeam().vector_field((R_D, 0.0, 0.0, 0.0), rho, p, np)[3]  # noqa: E731
+    rho_eq = brentq(beam_acc, -10.0, 10.0, xtol=1e-14)
+    sys = ct.nlsys(update, output, inputs=1, outputs=1, states=5)
+    return ct.linearize(sys, [R_D, 0.0, 0.0, 0.0, rho_eq], [0.0])
+
+
+@pytest.mark.parametrize("tau", [0.002, 0.02, 0.04])
+def test_the_loop_is_the_closed_loops_linearisation_and_its_frequency_harmonic_balance(nb, tau):
     H = nb["loop_model"](tau, TS / 2)
+    ref = _loop_by_python_control(tau)
+    num, den = ct.pade(TS / 2, nb["pade_order"])
+    ref_delayed = ref * ct.tf(num, den)
+    for w in np.geomspace(1.0, 3.0 / TS, 7):
+        assert H(1j * w) == pytest.approx(ref_delayed(1j * w), rel=1e-5)
+    # harmonic balance on python-control's loop, solved by scipy: Im H(jw) = 0 with Re H < 0
+    imag = lambda w: ref_delayed(1j * w).imag  # noqa: E731
     w_star = nb["crossover"](H)
-    num, den = (np.asarray(c[0][0], dtype=float) for c in (H.num, H.den))
-    imag = lambda w: (np.polyval(num, 1j * w) / np.polyval(den, 1j * w)).imag  # noqa: E731
-    root = brentq(imag, 0.3 / tau, 3 / TS, xtol=1e-12, rtol=1e-15)
+    root = brentq(imag, 0.5 * w_star, 1.5 * w_star, xtol=1e-12, rtol=1e-15)
     assert w_star == pytest.approx(root, rel=1e-6)
-    assert np.real(H(1j * root)) < 0                                    # the negative real axis: -1/N(a)
-    # the exact delay's phase condition, -pi/2 - atan(w tau) - w Ts/2 = -pi: the Pade model is that close
-    exact = brentq(lambda w: np.arctan(w * tau) + w * TS / 2 - np.pi / 2, 1e-3 / tau, 1e3 / tau, xtol=1e-12)
-    assert w_star == pytest.approx(exact, rel=1e-6)
+    assert np.real(ref_delayed(1j * root)) < 0
+    # the exact delay's phase condition on the same loop: the Pade model is that close
+    phase = lambda w: np.angle(ref(1j * w) * np.exp(-1j * w * TS / 2) / -1.0)  # noqa: E731
+    exact = brentq(phase, 0.8 * w_star, 1.2 * w_star, xtol=1e-12)
+    assert w_star == pytest.approx(exact, rel=1e-4)
+
+
+def test_the_implicit_sampled_loop_is_python_controls_feedback(nb):
+    for tau in (0.01, 0.03):
+        z, f = nb["sampled_loop_pole"](tau)
+        A, B, C = nb["closed_loop"](tau)
+        # the switching term sigma_k / Ts is the relay's output -sigma_k / Ts: feedback of gain 1/Ts
+        loop = ct.feedback(ct.c2d(ct.ss(A, B, C, 0.0), TS, "zoh"), 1.0 / TS)
+        poles = ct.poles(loop)
+        top = poles[np.argmax(np.abs(poles))]
+        assert z == pytest.approx(abs(top), rel=1e-9)
+        assert f == pytest.approx(abs(np.angle(top)) / (2 * np.pi * TS), rel=1e-6)
 
 
 def test_python_controls_intersection_agrees_with_the_crossover_and_the_relays_amplitude(nb):
     tau = 0.01
     H = nb["loop_model"](tau, TS / 2)
-    Hn = nb["loop_model"](1.0, TS / (2 * tau))
+    Hn = nb["loop_model"](tau, TS / 2, time_unit=tau)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         resp = ct.describing_function_response(Hn, ct.relay_hysteresis_nonlinearity(K * tau, 0.0),
