@@ -1,7 +1,8 @@
 """Notebook 08 (digital sliding modes): the pieces it builds in its own cells, anchored outside it.
 
 The describing-function loop against python-control's own linearisation of the closed loop
-(servo, ball and beam and the law's equivalent part, written out here from (5.6)), its
+(servo, ball and beam and the law, written out here from (5.6), its whole output through the hold's
+delay, closed with python-control's feedback), its
 limit-cycle frequency against harmonic balance solved with scipy on that loop (a bracketed root
 of Im H(jw) = 0, and of the exact-delay phase condition), the implicit law's sampled loop against
 python-control's feedback, python-control's Nyquist intersection against the crossover, the
@@ -60,17 +61,18 @@ def _definitions(*names):
 
 @pytest.fixture(scope="module")
 def nb():
-    return _definitions("closed_loop", "loop_model", "crossover", "sampled_loop_pole", "ServoParams",
-                        "servo_params", "ServoBallBeam", "FourStates", "OneSampleDelay")
+    return _definitions("loop_pieces", "closed_loop", "loop_model", "crossover",
+                        "sampled_loop_pole", "ServoParams", "servo_params", "ServoBallBeam",
+                        "FourStates", "OneSampleDelay")
 
 
-def _loop_by_python_control(tau):
-    """The relay's loop by python-control's linearisation: servo, ball and beam, FOSMC's equivalent part.
+def _plant_by_python_control(tau):
+    """Servo input ``rho`` to ``sigma`` and to FOSMC's equivalent part, by ct.linearize.
 
     The law is (5.6) written out here,
-    ``rho = (-(c_1 e_2 + c_2 e_3 + c_3 e_4) - phi - w) / gamma`` with ``w = -relay``; the
-    equilibrium is the servo input that holds the ball at ``r_d`` (a bracketed root of the beam's
-    acceleration), not the notebook's.
+    ``rho = (-(c_1 e_2 + c_2 e_3 + c_3 e_4) - phi + relay) / gamma``; returns the two transfer
+    functions and ``d rho / d relay``. The equilibrium is the servo input that holds the ball at
+    ``r_d`` (a bracketed root of the beam's acceleration), not the notebook's.
     """
     defs = _definitions("ServoParams", "servo_params", "ServoBallBeam")
     servo = defs["ServoBallBeam"](defs["servo_params"](tau))
@@ -78,28 +80,33 @@ def _loop_by_python_control(tau):
     c = np.asarray(table_5_1("simulation")["FOSMC"].law_arguments()["c"], dtype=float)
     ref = np.array([R_D, 0.0, 0.0, 0.0])
 
-    def update(t, z, relay, params):
+    def update(t, z, rho, params):
+        return np.array(servo.vector_field(tuple(z), rho[0], p, np), dtype=float)
+
+    def output(t, z, rho, params):
         cf = form.evaluate(z[:4])
         e = np.asarray(cf.xi, dtype=float) - ref
-        rho = (-(c @ e[1:]) - cf.phi + relay[0]) / cf.gamma
-        return np.array(servo.vector_field(tuple(z), rho, p, np), dtype=float)
-
-    def output(t, z, relay, params):
-        e = np.asarray(form.evaluate(z[:4]).xi, dtype=float) - ref
-        return np.array([c @ e[:3] + e[3]])
+        return np.array([c @ e[:3] + e[3], (-(c @ e[1:]) - cf.phi) / cf.gamma])
 
     beam_acc = lambda rho: smclab.BallBeam().vector_field((R_D, 0.0, 0.0, 0.0), rho, p, np)[3]  # noqa: E731
     rho_eq = brentq(beam_acc, -10.0, 10.0, xtol=1e-14)
-    sys = ct.nlsys(update, output, inputs=1, outputs=1, states=5)
-    return ct.linearize(sys, [R_D, 0.0, 0.0, 0.0, rho_eq], [0.0])
+    z_eq = [R_D, 0.0, 0.0, 0.0, rho_eq]
+    plant = ct.linearize(ct.nlsys(update, output, inputs=1, outputs=2, states=5), z_eq, [rho_eq])
+    gain = 1.0 / float(form.evaluate(np.array(z_eq[:4])).gamma)  # d rho / d relay there
+    return plant[0, 0], plant[1, 0], gain
+
+
+def _loop_by_python_control(tau, delay, pade_order):
+    """The relay's loop, the law's whole output through the hold's delay (Pade), by ct.feedback."""
+    to_sigma, to_law, gain = _plant_by_python_control(tau)
+    hold = ct.tf(*ct.pade(delay, pade_order))
+    return to_sigma * ct.feedback(hold, to_law, sign=1) * gain
 
 
 @pytest.mark.parametrize("tau", [0.002, 0.02, 0.04])
 def test_the_loop_is_the_closed_loops_linearisation_and_its_frequency_harmonic_balance(nb, tau):
     H = nb["loop_model"](tau, TS / 2)
-    ref = _loop_by_python_control(tau)
-    num, den = ct.pade(TS / 2, nb["pade_order"])
-    ref_delayed = ref * ct.tf(num, den)
+    ref_delayed = _loop_by_python_control(tau, TS / 2, nb["pade_order"])
     for w in np.geomspace(1.0, 3.0 / TS, 7):
         assert H(1j * w) == pytest.approx(ref_delayed(1j * w), rel=1e-5)
     # harmonic balance on python-control's loop, solved by scipy: Im H(jw) = 0 with Re H < 0
@@ -109,7 +116,13 @@ def test_the_loop_is_the_closed_loops_linearisation_and_its_frequency_harmonic_b
     assert w_star == pytest.approx(root, rel=1e-6)
     assert np.real(ref_delayed(1j * root)) < 0
     # the exact delay's phase condition on the same loop: the Pade model is that close
-    phase = lambda w: np.angle(ref(1j * w) * np.exp(-1j * w * TS / 2) / -1.0)  # noqa: E731
+    to_sigma, to_law, gain = _plant_by_python_control(tau)
+
+    def exact_loop(w):
+        hold = np.exp(-1j * w * TS / 2)
+        return to_sigma(1j * w) * hold * gain / (1 - hold * to_law(1j * w))
+
+    phase = lambda w: np.angle(exact_loop(w) / -1.0)  # noqa: E731
     exact = brentq(phase, 0.8 * w_star, 1.2 * w_star, xtol=1e-12)
     assert w_star == pytest.approx(exact, rel=1e-4)
 
