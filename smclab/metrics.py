@@ -154,13 +154,17 @@ def overshoot(t, y, target, y0=None):
     Returns
     -------
     float or ndarray
-        Percent, 0 for a response that never passes the target.
+        Percent, 0 for a response that never passes the target, NaN for one that
+        starts at it (no step to measure against).
     """
     t, y = _prepare(t, y)
     y0 = y[..., 0] if y0 is None else np.asarray(y0, dtype=float)
     direction = np.sign(target - y0)
     past = (y - target) * direction[..., None]
-    return (100 * np.maximum(past.max(-1), 0) / np.abs(target - y0))[()]
+    step = np.abs(target - y0)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a zero step: NaN, said above
+        percent = 100 * np.maximum(past.max(-1), 0) / step
+    return np.where(step > 0, percent, np.nan)[()]
 
 
 def steady_state_error(t, y, target, window=None):

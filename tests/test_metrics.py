@@ -20,6 +20,21 @@ def test_first_order_step():
     assert metrics.ise(T, y - 1) == pytest.approx(0.5 * (1 - np.exp(-40)), rel=1e-6)
 
 
+def test_overshoot_of_a_run_that_starts_at_its_target_is_nan_without_a_warning():
+    """No step, no percentage: a batch where one run starts at the set point gives NaN
+    there (quietly: a sweep over initial states meets it) and the others their value."""
+    import warnings
+
+    y = np.vstack([np.full(T.size, 0.22), 0.22 + 0.18 * np.exp(-T) * np.cos(5 * T)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        values = metrics.overshoot(T, y, 0.22)
+    assert np.isnan(values[0])
+    # the second run starts 0.18 m above and is lowest where tan(5t) = -1/5
+    t_min = (np.pi - np.arctan(1 / 5)) / 5
+    assert values[1] == pytest.approx(100 * np.exp(-t_min) * abs(np.cos(5 * t_min)), rel=1e-6)
+
+
 def test_underdamped_second_order_overshoot():
     zeta, wn = 0.3, 2.0
     wd = wn * np.sqrt(1 - zeta ** 2)
