@@ -146,7 +146,7 @@ def _execute(
     result: NotebookResult,
     progress,
     timeout,
-    figures=True,
+    figures,
 ) -> None:
     """Run `path` with papermill into `nb_tmp`, recording a failure and the run time in `result`."""
     import papermill
